@@ -1,0 +1,118 @@
+"""Benchmarks of LWPR: accuracy, model size and throughput.
+
+``python -m lwprfq bench`` runs every task over five seeds and prints, per
+task, the nMSE on a noiseless test grid, the number of receptive fields,
+updates per second of ``partial_fit`` (the compiled loop), predictions per
+second of ``predict``, and the overhead of one ``update`` call over the
+compiled per-sample cost.  Timings are wall-clock on one core; the first
+call of each kernel (numba's compilation or cache load) is excluded.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .lwpr import LWPR
+
+
+def cross2d(X: np.ndarray) -> np.ndarray:
+    """The "cross" function of Vijayakumar et al. (2005) of the first two inputs."""
+    x1, x2 = X[:, 0], X[:, 1]
+    return np.maximum.reduce(
+        [np.exp(-10 * x1**2), np.exp(-50 * x2**2), 1.25 * np.exp(-5 * (x1**2 + x2**2))]
+    )
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str
+    n_in: int
+    n_train: int
+    n_epochs: int
+    params: dict
+
+
+TASKS = {
+    t.name: t
+    for t in (
+        Task("cross2d", 2, 500, 20, dict(init_D=50.0, init_alpha=250.0, w_gen=0.2)),
+        Task("cross2d_fixedD", 2, 500, 20, dict(init_D=50.0, init_alpha=250.0, w_gen=0.2, update_D=False)),
+        Task("cross10d", 10, 2000, 20, dict(init_D=0.5, init_alpha=250.0, w_gen=0.2, penalty=3e-3)),
+    )
+}
+
+
+def _grid(n_in: int, rng: np.random.Generator) -> np.ndarray:
+    g = np.linspace(-1.0, 1.0, 41)
+    g1, g2 = np.meshgrid(g, g)
+    G = rng.uniform(-1.0, 1.0, (g1.size, n_in))  # irrelevant inputs stay random
+    G[:, 0], G[:, 1] = g1.ravel(), g2.ravel()
+    return G
+
+
+def run_task(task: Task, seed: int) -> dict:
+    """One seed of one task: train, test, and time."""
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1.0, 1.0, (task.n_train, task.n_in))
+    y = cross2d(X) + 0.1 * rng.standard_normal(task.n_train)
+    order = np.concatenate([rng.permutation(task.n_train) for _ in range(task.n_epochs)])
+    model = LWPR(task.n_in, **task.params)
+    model.partial_fit(X[:1], y[:1])  # compiles or loads the kernels
+    model.update(X[1], float(y[1]))
+    model.predict(X[:2])
+    model = LWPR(task.n_in, **task.params)
+    t0 = time.perf_counter()
+    model.partial_fit(X[order], y[order])
+    t_fit = time.perf_counter() - t0
+    G = _grid(task.n_in, rng)
+    truth = cross2d(G)
+    pred = model.predict(G)
+    queries = np.tile(G, (10, 1))
+    t0 = time.perf_counter()
+    model.predict(queries)
+    t_pred = time.perf_counter() - t0
+    return {
+        "nmse": float(np.mean((pred - truth) ** 2) / np.var(truth)),
+        "n_rfs": model.n_rfs,
+        "updates_per_s": order.size / t_fit,
+        "predictions_per_s": queries.shape[0] / t_pred,
+        "update_overhead_us": _update_overhead(model, X, y, order.size / t_fit),
+    }
+
+
+def _update_overhead(model: LWPR, X: np.ndarray, y: np.ndarray, rate: float, n: int = 2000) -> float:
+    """Microseconds one ``update`` call costs beyond a compiled per-sample step."""
+    rows = np.arange(n) % X.shape[0]
+    xs = [X[i] for i in rows]
+    ys = [float(y[i]) for i in rows]
+    t0 = time.perf_counter()
+    for x, t in zip(xs, ys):
+        model.update(x, t)
+    per_call = (time.perf_counter() - t0) / n
+    return 1e6 * (per_call - 1.0 / rate)
+
+
+def run(task_names=None, seeds=range(5)) -> dict[str, list[dict]]:
+    names = list(TASKS) if not task_names else list(task_names)
+    unknown = set(names) - set(TASKS)
+    if unknown:
+        raise ValueError(f"unknown task(s) {sorted(unknown)}; choose from {sorted(TASKS)}")
+    return {name: [run_task(TASKS[name], s) for s in seeds] for name in names}
+
+
+def format_results(results: dict[str, list[dict]]) -> str:
+    cols = ("nmse", "n_rfs", "updates_per_s", "predictions_per_s", "update_overhead_us")
+    head = f"{'task':<16}" + "".join(f"{c:>26}" for c in cols)
+    lines = [head, "-" * len(head)]
+    for name, runs in results.items():
+        cells = []
+        for c in cols:
+            v = np.array([r[c] for r in runs], dtype=float)
+            fmt = ".4f" if c == "nmse" else ".1f" if c in ("n_rfs", "update_overhead_us") else ",.0f"
+            cells.append(f"{format(v.mean(), fmt)} +- {format(v.std(), fmt)}".rjust(26))
+        lines.append(f"{name:<16}" + "".join(cells))
+    lines.append(f"({len(next(iter(results.values())))} seeds; mean +- sd)")
+    return "\n".join(lines)

@@ -1,0 +1,5 @@
+"""Locally Weighted Projection Regression."""
+
+from .model import LWPR, ReceptiveFields
+
+__all__ = ["LWPR", "ReceptiveFields"]

@@ -1,0 +1,697 @@
+"""Compiled per-sample kernels of LWPR (Vijayakumar, D'Souza & Schaal 2005).
+
+Everything here works in the model's normalised coordinates (inputs divided
+by ``norm_in``, outputs by ``norm_out``) on the packed arrays described in
+:mod:`lwprfq.lwpr._layout`.  The functions mirror the steps of the algorithm:
+
+* :func:`activation` -- eq. (8) of the paper, Gaussian or bisquare kernel;
+* :func:`update_means` -- forgetting running means of x and y in a field;
+* :func:`update_regression` -- one step of incremental weighted PLS;
+* :func:`update_metric` -- one gradient step on the penalised leave-one-out
+  cost (eq. 10) with respect to the Cholesky factor M of D, with IDBD meta
+  learning of the learning rates;
+* :func:`maybe_add_projection` -- grow PLS by one direction when it helps;
+* :func:`init_rf`, :func:`prune` -- structure of the model;
+* :func:`update_rows` -- the loop over samples that calls all of the above
+  (the per-sample step of the reference library's ``update``);
+* :func:`predict_rows` -- eq. (9), optionally with confidence bounds.
+
+Run with ``NUMBA_DISABLE_JIT=1`` the same code executes as plain Python,
+which the test-suite uses to check the compiled path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._layout import (
+    ADD_THRESHOLD,
+    ALPHA,
+    BETA,
+    BETA0,
+    BISQUARE,
+    C,
+    D,
+    DIAG_ONLY,
+    FINAL_LAMBDA,
+    H,
+    INIT_ALPHA,
+    INIT_D,
+    INIT_LAMBDA,
+    INIT_M,
+    INIT_S2,
+    KERNEL,
+    LAM,
+    LOG_ALPHA,
+    M,
+    MEAN_X,
+    META,
+    META_H,
+    META_RATE,
+    N_DATA,
+    N_PRUNED,
+    N_RFS,
+    P,
+    PENALTY,
+    RR,
+    S,
+    SS2,
+    SSP,
+    SSY,
+    SUM_E2,
+    SUM_ECV2,
+    SUM_W,
+    SXX,
+    SXY,
+    TAU_LAMBDA,
+    TRUST,
+    U,
+    UPDATE_D,
+    VAR_X,
+    W,
+    W_GEN,
+    W_PRUNE,
+)
+
+# Activation below which a receptive field is not updated by a sample.
+W_UPDATE = 0.001
+
+jit = njit(cache=True, nogil=True)
+# Helpers are inlined into the loops that call them.  They index the packed
+# arrays with the field number rather than taking per-field views: a view
+# made for every field and sample costs two atomic reference-count updates,
+# which profiling showed to dominate the update time.
+inline = njit(cache=True, nogil=True, inline="always")
+
+
+@inline
+def mahalanobis(k, x, mat, vec, diag_only, dx):
+    """q = (x - c)^T D (x - c) of field k; leaves x - c in ``dx``."""
+    n = x.shape[0]
+    for i in range(n):
+        dx[i] = x[i] - vec[k, C, i]
+    q = 0.0
+    if diag_only:
+        for i in range(n):
+            q += mat[k, D, i, i] * dx[i] * dx[i]
+    else:
+        for i in range(n):
+            row = 0.0
+            for j in range(n):
+                row += mat[k, D, i, j] * dx[j]
+            q += dx[i] * row
+    return q
+
+
+@inline
+def q_limit(w_min, kernel):
+    """The squared distance beyond which the activation is below ``w_min``.
+
+    Lets the scans skip the exponential for the many far-away fields; the
+    activation of every field within the limit is still computed exactly.
+    """
+    if w_min <= 0.0:
+        return np.inf
+    if kernel == BISQUARE:
+        return 4.0 * (1.0 - math.sqrt(w_min)) * (1.0 + 1e-12) + 1e-12
+    return -2.0 * math.log(w_min) * (1.0 + 1e-12) + 1e-12
+
+
+@inline
+def activation(q, kernel):
+    """Return w, dw/dq and d2w/dq2 for the squared distance q (eq. 8)."""
+    if kernel == BISQUARE:
+        t = 1.0 - 0.25 * q
+        if t < 0.0:
+            return 0.0, 0.0, 0.0
+        return t * t, -0.5 * t, 0.125
+    w = math.exp(-0.5 * q)
+    return w, -0.5 * w, 0.25 * w
+
+
+@inline
+def update_means(k, x, y, w, vec, proj, scal, xmz):
+    """Forgetting weighted means of x and y; returns y minus its mean.
+
+    The means forget with the first projection's factor, as in the original.
+    """
+    swl = proj[k, SUM_W, 0] * proj[k, LAM, 0]
+    inv = 1.0 / (swl + w)
+    for i in range(x.shape[0]):
+        mean = (swl * vec[k, MEAN_X, i] + w * x[i]) * inv
+        vec[k, MEAN_X, i] = mean
+        xmz[i] = x[i] - mean
+        vec[k, VAR_X, i] = (swl * vec[k, VAR_X, i] + w * xmz[i] * xmz[i]) * inv
+    scal[k, BETA0] = (swl * scal[k, BETA0] + w * y) * inv
+    return y - scal[k, BETA0]
+
+
+@inline
+def project(k, x, pvec, nr, s, xu):
+    """PLS projections s of x on the first ``nr`` directions of field k."""
+    n = x.shape[0]
+    for i in range(n):
+        xu[i] = x[i]
+    for j in range(nr):
+        sj = 0.0
+        for i in range(n):
+            sj += pvec[k, U, j, i] * xu[i]
+        s[j] = sj
+        for i in range(n):
+            xu[i] -= pvec[k, P, j, i] * sj
+
+
+@inline
+def n_used(k, nreg, proj, n_in):
+    """Projections used for prediction: the newest only once it is trusted."""
+    nr = nreg[k]
+    if proj[k, N_DATA, nr - 1] <= 2.0 * n_in:
+        nr -= 1
+    return nr
+
+
+@inline
+def update_regression(k, xmz, ymz, w, pvec, proj, scal, nreg, xres, e_cv, s, xu):
+    """One step of incremental weighted PLS in receptive field k.
+
+    Returns the field's prediction after the update, the cross-validation
+    residual of the projections in use, and the residual after the update.
+    ``e_cv[j]`` is left holding the residual after projection j computed
+    before the update (the leave-one-out estimate).
+    """
+    n = xmz.shape[0]
+    nr = nreg[k]
+    # residual inputs of every projection, and the projections before the update
+    for i in range(n):
+        xres[0, i] = xmz[i]
+    for j in range(nr):
+        sj = 0.0
+        for i in range(n):
+            sj += pvec[k, U, j, i] * xres[j, i]
+        proj[k, S, j] = sj
+        if j + 1 < nr:
+            for i in range(n):
+                xres[j + 1, i] = xres[j, i] - pvec[k, P, j, i] * sj
+    yres = 0.0
+    for j in range(nr):
+        yres += proj[k, BETA, j] * proj[k, S, j]
+        e_cv[j] = ymz - yres
+        proj[k, SUM_W, j] = proj[k, SUM_W, j] * proj[k, LAM, j] + w
+    ws2_ss2 = 0.0
+    for j in range(nr):
+        lam = proj[k, LAM, j]
+        target = ymz if j == 0 else e_cv[j - 1]
+        # the projection direction forgets more slowly than the statistics
+        lam_slow = 0.9 + 0.1 * lam
+        norm2 = 0.0
+        for i in range(n):
+            sxy = pvec[k, SXY, j, i] * lam_slow + w * target * xres[j, i]
+            pvec[k, SXY, j, i] = sxy
+            norm2 += sxy * sxy
+        if norm2 > 1e-24:
+            inv_norm = 1.0 / math.sqrt(norm2)
+            for i in range(n):
+                pvec[k, U, j, i] = pvec[k, SXY, j, i] * inv_norm
+        sj = proj[k, S, j]
+        wsj = w * sj
+        proj[k, SS2, j] = lam * proj[k, SS2, j] + sj * wsj
+        proj[k, SSY, j] = lam * proj[k, SSY, j] + target * wsj
+        inv_ss2 = 1.0 / proj[k, SS2, j]
+        proj[k, BETA, j] = proj[k, SSY, j] * inv_ss2
+        for i in range(n):
+            sxx = lam * pvec[k, SXX, j, i] + wsj * xres[j, i]
+            pvec[k, SXX, j, i] = sxx
+            pvec[k, P, j, i] = sxx * inv_ss2
+        ws2_ss2 += wsj * wsj * inv_ss2
+    scal[k, SSP] = proj[k, LAM, nr - 1] * scal[k, SSP] + ws2_ss2
+    # projections of the sample on the updated directions
+    project(k, xmz, pvec, nr, s, xu)
+    for j in range(nr):
+        proj[k, S, j] = s[j]
+    nu = n_used(k, nreg, proj, n)
+    ypred = 0.0
+    for j in range(nu):
+        ypred += proj[k, BETA, j] * s[j]
+    e_cv_used = e_cv[nu - 1] if nu > 0 else ymz
+    e = ymz - ypred
+    if proj[k, N_DATA, 0] * (1.0 - proj[k, LAM, 0]) > 0.1:
+        scal[k, SUM_E2] = scal[k, SUM_E2] * proj[k, LAM, nr - 1] + w * e * e
+        for j in range(nr):
+            proj[k, SUM_ECV2, j] = proj[k, SUM_ECV2, j] * proj[k, LAM, j] + w * e_cv[j] * e_cv[j]
+    if proj[k, N_DATA, 0] > 2.0 * n:
+        scal[k, TRUST] = 1.0
+    return ypred + scal[k, BETA0], e_cv_used, e
+
+
+@inline
+def metric_derivatives(k, mat, dx, w_dq, w_dqdq, penalty, diag_only, meta, dwdM, dJ2dM, ddwdMdM, ddJ2dMdM):
+    """Derivatives of w and of the penalty with respect to the entries of M.
+
+    q = |M dx|^2, so dq/dM_rm = 2 (M dx)_r dx_m; the penalty is
+    penalty * sum_ij D_ij^2 with D = M^T M.
+    """
+    n_in = dx.shape[0]
+    two_pen = 2.0 * penalty
+    if diag_only:
+        for i in range(n_in):
+            aux = 2.0 * mat[k, M, i, i]
+            dq = dx[i] * dx[i] * aux
+            dwdM[i, i] = dq * w_dq
+            dJ2dM[i, i] = two_pen * mat[k, D, i, i] * aux
+            if meta:
+                ddwdMdM[i, i] = w_dqdq * dq * dq + 2.0 * w_dq * dx[i] * dx[i]
+                ddJ2dMdM[i, i] = two_pen * (2.0 * mat[k, D, i, i] + aux * aux)
+        return
+    for r in range(n_in):
+        for m in range(r, n_in):
+            mdx = 0.0
+            dm = 0.0
+            curv = 0.0
+            for i in range(r, n_in):
+                mri = mat[k, M, r, i]
+                mdx += dx[i] * mri
+                dm += mat[k, D, i, m] * mri
+                curv += (2.0 if i == m else 1.0) * mri * mri
+            dq = 2.0 * dx[m] * mdx
+            dwdM[r, m] = dq * w_dq
+            dJ2dM[r, m] = 2.0 * two_pen * dm
+            if meta:
+                ddwdMdM[r, m] = w_dqdq * dq * dq + 2.0 * w_dq * dx[m] * dx[m]
+                ddJ2dMdM[r, m] = 2.0 * two_pen * (mat[k, D, m, m] + curv)
+
+
+@inline
+def update_metric(k, x, w, w_dq, w_dqdq, e_cv, e, mat, vec, proj, scal, nreg, par, dwdM, dJdM, ddwdMdM, ddJ2dMdM, ps, pse, dx):
+    """Gradient step on the penalised leave-one-out cost (eq. 10) w.r.t. M.
+
+    Follows Vijayakumar et al. (2005), section 3.2, with the safety measures
+    of the reference library: no step before about ``0.1 / (1 - lambda)``
+    (a hundred) local updates; the step scaled by ``transMul``, the fourth
+    power of the ratio of the field's error to its expected cross-validated
+    error, capped at one; an entry whose step would shrink it by more than a
+    tenth of the largest entry of M is left alone and its learning rate
+    halved.  With ``meta`` the per-entry learning rates follow IDBD
+    (Sutton 1992), in log space and clipped to [-10, 10].
+    Returns the ``transMul`` used (0 when no step was taken).
+    """
+    n_in = x.shape[0]
+    nr = nreg[k]
+    lam0 = proj[k, LAM, 0]
+    if proj[k, N_DATA, 0] * (1.0 - lam0) <= 0.1:
+        return 0.0
+    diag_only = par[DIAG_ONLY] != 0.0
+    meta = par[META] != 0.0
+    penalty = par[PENALTY] / n_in
+    h = 0.0
+    for j in range(nr):
+        # a projection's derivative is only used once it has enough data
+        if proj[k, N_DATA, j] * (1.0 - lam0) > 0.1:
+            ps[j] = proj[k, S, j] / proj[k, SS2, j]
+            h += proj[k, S, j] * ps[j]
+        else:
+            ps[j] = 0.0
+        pse[j] = e * ps[j]
+    h *= w
+    W_ = proj[k, SUM_W, 0]
+    if nr == 1:
+        E = proj[k, SUM_ECV2, 0]
+    elif proj[k, N_DATA, nr - 1] > 2.0 * n_in:
+        E = proj[k, SUM_ECV2, nr - 1]
+    else:
+        E = proj[k, SUM_ECV2, nr - 2]
+    trans = scal[k, SUM_E2] / (E + 1e-10)
+    trans = trans * trans
+    trans = min(trans * trans, 1.0)
+    e_cv2 = e_cv * e_cv
+    dJ1dw = -E / W_ + e_cv2
+    for j in range(nr):
+        dJ1dw -= 2.0 * pse[j] * proj[k, H, j] + 2.0 * ps[j] * ps[j] * proj[k, RR, j]
+    dJ1dw /= W_
+    wW = w / W_
+    for i in range(n_in):
+        dx[i] = x[i] - vec[k, C, i]
+    metric_derivatives(k, mat, dx, w_dq, w_dqdq, penalty, diag_only, meta, dwdM, dJdM, ddwdMdM, ddJ2dMdM)
+    max_m = 0.0
+    for r in range(n_in):
+        for m in range(r, n_in):
+            if (not diag_only or r == m) and abs(mat[k, M, r, m]) > max_m:
+                max_m = abs(mat[k, M, r, m])
+    ddJ1dwdw = 0.0
+    if meta:
+        spse = 0.0
+        for j in range(nr):
+            spse += proj[k, S, j] * pse[j]
+        ddJ1dwdw = 2.0 * (e * e * h / w - e_cv2 / W_) + E / (W_ * W_)
+        for j in range(nr):
+            ddJ1dwdw += 4.0 * (pse[j] / W_ + ps[j] * spse) * proj[k, H, j]
+        ddJ1dwdw /= W_
+    rate = par[META_RATE]
+    for r in range(n_in):
+        for m in range(r, n_in):
+            if diag_only and r != m:
+                continue
+            g = wW * dJdM[r, m] + dwdM[r, m] * dJ1dw
+            if meta:
+                curv = wW * ddJ2dMdM[r, m] + ddwdMdM[r, m] * dJ1dw + dwdM[r, m] ** 2 * ddJ1dwdw
+                step_b = min(max(rate * trans * g * mat[k, META_H, r, m], -0.1), 0.1)
+                log_alpha = min(max(mat[k, LOG_ALPHA, r, m] - step_b, -10.0), 10.0)
+                alpha = math.exp(log_alpha)
+                mat[k, LOG_ALPHA, r, m] = log_alpha
+                mat[k, ALPHA, r, m] = alpha
+                decay = max(1.0 - alpha * curv * trans, 0.0)
+                mat[k, META_H, r, m] = mat[k, META_H, r, m] * decay - alpha * trans * g
+            delta = mat[k, ALPHA, r, m] * trans * g
+            if delta > 0.1 * max_m:
+                mat[k, ALPHA, r, m] *= 0.5
+            else:
+                mat[k, M, r, m] -= delta
+    # D = M^T M
+    if diag_only:
+        for i in range(n_in):
+            mat[k, D, i, i] = mat[k, M, i, i] * mat[k, M, i, i]
+    else:
+        for i in range(n_in):
+            for j in range(i, n_in):
+                acc = 0.0
+                for t in range(i + 1):
+                    acc += mat[k, M, t, i] * mat[k, M, t, j]
+                mat[k, D, i, j] = acc
+                mat[k, D, j, i] = acc
+    # running sums that make the gradient of the leave-one-out cost incremental
+    for j in range(nr):
+        if proj[k, N_DATA, j] * (1.0 - lam0) > 0.1:
+            sj = proj[k, S, j]
+            lam = proj[k, LAM, j]
+            proj[k, H, j] = lam * proj[k, H, j] + (w / (1.0 - h)) * sj * e_cv * trans
+            proj[k, RR, j] = lam * proj[k, RR, j] + (w * w * e_cv2 / (1.0 - h)) * sj * sj * trans
+    return trans
+
+
+@inline
+def maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in):
+    """Add a PLS direction when the last one cut the CV error enough."""
+    nr = nreg[k]
+    if nr >= n_in:
+        return False
+    mse_last = proj[k, SUM_ECV2, nr - 1] / proj[k, SUM_W, nr - 1] + 1e-10
+    mse_prev = proj[k, SUM_ECV2, nr - 2] / proj[k, SUM_W, nr - 2] + 1e-10
+    if (
+        mse_last < par[ADD_THRESHOLD] * mse_prev
+        and proj[k, N_DATA, nr - 1] > 0.99 * proj[k, N_DATA, 0]
+        and proj[k, N_DATA, nr - 1] * (1.0 - proj[k, LAM, nr - 1]) > 0.5
+    ):
+        for f in range(proj.shape[1]):
+            proj[k, f, nr] = 0.0
+        for f in range(pvec.shape[1]):
+            for i in range(n_in):
+                pvec[k, f, nr, i] = 0.0
+        proj[k, SS2, nr] = par[INIT_S2]
+        pvec[k, U, nr, nr] = 1.0
+        pvec[k, P, nr, nr] = 1.0
+        proj[k, SUM_W, nr] = 1e-10
+        proj[k, LAM, nr] = par[INIT_LAMBDA]
+        nreg[k] = nr + 1
+        scal[k, SSP] = 0.0
+        return True
+    return False
+
+
+@inline
+def init_rf(k, x, y, template, init, mat, pvec, proj, vec, scal, nreg, par):
+    """Create receptive field k centred at x.
+
+    Its metric comes from ``init`` or, when ``template >= 0``, is copied
+    (with the number of projections, learning rates and offset) from the
+    receptive field ``template``.
+    """
+    n_in = x.shape[0]
+    mat[k] = 0.0
+    pvec[k] = 0.0
+    proj[k] = 0.0
+    vec[k] = 0.0
+    scal[k] = 0.0
+    if template < 0:
+        nr = 2 if n_in > 1 else 1
+        scal[k, BETA0] = y
+        for i in range(n_in):
+            for j in range(n_in):
+                mat[k, D, i, j] = init[INIT_D, i, j]
+                mat[k, M, i, j] = init[INIT_M, i, j]
+                mat[k, ALPHA, i, j] = init[INIT_ALPHA, i, j]
+    else:
+        nr = nreg[template]
+        scal[k, BETA0] = scal[template, BETA0]
+        for i in range(n_in):
+            for j in range(n_in):
+                mat[k, D, i, j] = mat[template, D, i, j]
+                mat[k, M, i, j] = mat[template, M, i, j]
+                mat[k, ALPHA, i, j] = mat[template, ALPHA, i, j]
+    for r in range(n_in):
+        for m in range(r, n_in):
+            mat[k, LOG_ALPHA, r, m] = math.log(mat[k, ALPHA, r, m] + 1e-10)
+    for i in range(n_in):
+        vec[k, C, i] = x[i]
+    nreg[k] = nr
+    for j in range(nr):
+        proj[k, SS2, j] = par[INIT_S2]
+        pvec[k, U, j, j] = 1.0
+        pvec[k, P, j, j] = 1.0
+        proj[k, SUM_W, j] = 1e-10
+        proj[k, N_DATA, j] = 1e-10
+        proj[k, LAM, j] = par[INIT_LAMBDA]
+
+
+@inline
+def remove_rf(k, mat, pvec, proj, vec, scal, nreg, count):
+    """Delete receptive field k, moving the last one into its place."""
+    last = count[N_RFS] - 1
+    if k != last:
+        mat[k] = mat[last]
+        pvec[k] = pvec[last]
+        proj[k] = proj[last]
+        vec[k] = vec[last]
+        scal[k] = scal[last]
+        nreg[k] = nreg[last]
+    count[N_RFS] = last
+    count[N_PRUNED] += 1
+
+
+@inline
+def prune(i_max, i_sec, mat, pvec, proj, vec, scal, nreg, count):
+    """Of two fields both activated above w_prune, delete one.
+
+    As in the reference library (Klanke & Vijayakumar), the one whose D has
+    the smaller trace, i.e. the wider one, goes.
+    """
+    n_in = mat.shape[2]
+    tr_max = 0.0
+    tr_sec = 0.0
+    for i in range(n_in):
+        tr_max += mat[i_max, D, i, i]
+        tr_sec += mat[i_sec, D, i, i]
+    victim = i_max if tr_max < tr_sec else i_sec
+    remove_rf(victim, mat, pvec, proj, vec, scal, nreg, count)
+
+
+@inline
+def make_scratch(n_in):
+    """Work arrays of one update call: views made once, not per field."""
+    mats = np.zeros((4, n_in, n_in))
+    vecs = np.empty((7, n_in))
+    xres = np.empty((n_in, n_in))
+    return mats[0], mats[1], mats[2], mats[3], vecs[0], vecs[1], vecs[2], vecs[3], vecs[4], vecs[5], vecs[6], xres
+
+
+@inline
+def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch):
+    """One sample of the reference library's ``update``, for one output.
+
+    Every field activated above ``W_UPDATE`` updates its means, its PLS
+    regression, its metric (``update_D``) and maybe its number of
+    projections, and its forgetting factors anneal.  Then a new field is
+    made when none is activated above ``w_gen``, or one of the two most
+    active is pruned when both exceed ``w_prune``.  Returns the weighted
+    prediction of the trusted fields.  Room for one more field is required.
+    """
+    dwdM, dJdM, ddwdMdM, ddJ2dMdM, e_cv, ps, pse, dx, xmz, s, xu, xres = scratch
+    n_in = x.shape[0]
+    diag_only = par[DIAG_ONLY] != 0.0
+    kernel = int(par[KERNEL])
+    tau = par[TAU_LAMBDA]
+    lam_inf = par[FINAL_LAMBDA] * (1.0 - tau)
+    q_upd = q_limit(W_UPDATE, kernel)
+    # the two most active fields, tracked by distance (w decreases with q)
+    q_max = np.inf
+    q_sec = np.inf
+    i_max = -1
+    i_sec = -1
+    yp = 0.0
+    sum_w = 0.0
+    for k in range(count[N_RFS]):
+        q = mahalanobis(k, x, mat, vec, diag_only, dx)
+        if q < q_sec:
+            if q < q_max:
+                i_sec, q_sec = i_max, q_max
+                i_max, q_max = k, q
+            else:
+                i_sec, q_sec = k, q
+        if q >= q_upd:
+            scal[k, W] = 0.0
+            continue
+        w, w_dq, w_dqdq = activation(q, kernel)
+        if w <= W_UPDATE:
+            scal[k, W] = 0.0
+            continue
+        scal[k, W] = w
+        ymz = update_means(k, x, yr, w, vec, proj, scal, xmz)
+        yk, e_cv_k, e_k = update_regression(k, xmz, ymz, w, pvec, proj, scal, nreg, xres, e_cv, s, xu)
+        if scal[k, TRUST] != 0.0:
+            yp += w * yk
+            sum_w += w
+        if par[UPDATE_D] != 0.0:
+            update_metric(k, x, w, w_dq, w_dqdq, e_cv_k, e_k, mat, vec, proj, scal, nreg, par,
+                          dwdM, dJdM, ddwdMdM, ddJ2dMdM, ps, pse, dx)
+        maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in)
+        for j in range(nreg[k]):
+            proj[k, N_DATA, j] = proj[k, N_DATA, j] * proj[k, LAM, j] + 1.0
+            proj[k, LAM, j] = tau * proj[k, LAM, j] + lam_inf
+    w_max = activation(q_max, kernel)[0] if i_max >= 0 else 0.0
+    w_sec = activation(q_sec, kernel)[0] if i_sec >= 0 else 0.0
+    if w_max <= par[W_GEN]:
+        template = i_max if (w_max > 0.1 * par[W_GEN] and scal[i_max, TRUST] != 0.0) else -1
+        k_new = count[N_RFS]
+        init_rf(k_new, x, yr, template, init, mat, pvec, proj, vec, scal, nreg, par)
+        count[N_RFS] = k_new + 1
+    elif w_sec > par[W_PRUNE]:
+        prune(i_max, i_sec, mat, pvec, proj, vec, scal, nreg, count)
+    return yp / sum_w if sum_w > 0.0 else 0.0
+
+
+@jit
+def update_rows(X, y, start, mat, pvec, proj, vec, scal, nreg, count, par, init, yp_out):
+    """Feed rows ``start, start+1, ...`` of normalised X, y in order.
+
+    ``yp_out[row]`` receives the prediction made while updating.  Stops
+    early when the store is full (a row may add one field) and returns the
+    index of the first row not processed.
+    """
+    n, n_in = X.shape
+    capacity = nreg.shape[0]
+    scratch = make_scratch(n_in)
+    for row in range(start, n):
+        if count[N_RFS] >= capacity:
+            return row
+        yp_out[row] = step(X[row], y[row], mat, pvec, proj, vec, scal, nreg, count, par, init, scratch)
+    return n
+
+
+@jit
+def update_single(x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init):
+    """One raw sample for one output: the fast path of ``LWPR.update``.
+
+    Checks before touching anything; returns (status, prediction) with
+    status 0 on success, 1 for a non-finite input, 2 when the store is full.
+    """
+    n_in = x.shape[0]
+    if not math.isfinite(y):
+        return 1, 0.0
+    for i in range(n_in):
+        if not math.isfinite(x[i]):
+            return 1, 0.0
+    if count[N_RFS] >= nreg.shape[0]:
+        return 2, 0.0
+    xn = np.empty(n_in)
+    for i in range(n_in):
+        xn[i] = x[i] / norm_in[i]
+    yp = step(xn, y / norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, make_scratch(n_in))
+    return 0, yp * norm_out
+
+
+@jit
+def local_slopes(pvec, proj, nreg, count, n_in):
+    """Linear map of each field: yk = beta0 + slope . (x - mean_x).
+
+    PLS predicts sum_j beta_j s_j with s_j linear in x, so each field's
+    prediction is an affine function; computing the slope once per predict
+    call makes every further query O(n_in) per field.
+    """
+    K = count[N_RFS]
+    slopes = np.zeros((K, n_in))
+    basis = np.empty(n_in)
+    s = np.empty(n_in)
+    xu = np.empty(n_in)
+    for k in range(K):
+        nu = n_used(k, nreg, proj, n_in)
+        for i in range(n_in):
+            basis[:] = 0.0
+            basis[i] = 1.0
+            project(k, basis, pvec, nu, s, xu)
+            acc = 0.0
+            for j in range(nu):
+                acc += proj[k, BETA, j] * s[j]
+            slopes[k, i] = acc
+    return slopes
+
+
+@jit
+def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_conf, out, conf, wmax):
+    """Eq. (9) for every row of normalised X, with confidence bounds.
+
+    The confidence bound follows the reference library: the weighted spread
+    of the local predictions plus each field's predictive variance
+    sum_e_cv2 / (sum_w - SSp) * (1 + w * sum_j s_j^2 / SS2_j).
+    """
+    n, n_in = X.shape
+    K = count[N_RFS]
+    diag_only = par[DIAG_ONLY] != 0.0
+    kernel = int(par[KERNEL])
+    q_cut = q_limit(cutoff, kernel)
+    slopes = local_slopes(pvec, proj, nreg, count, n_in)
+    dx = np.empty(n_in)
+    s = np.empty(n_in)
+    xu = np.empty(n_in)
+    for row in range(n):
+        x = X[row]
+        sum_w = 0.0
+        sum_wy = 0.0
+        sum_wyy = 0.0
+        sum_conf = 0.0
+        q_min = np.inf
+        for k in range(K):
+            q = mahalanobis(k, x, mat, vec, diag_only, dx)
+            if q < q_min:
+                q_min = q
+            if q >= q_cut or scal[k, TRUST] == 0.0:
+                continue
+            w = activation(q, kernel)[0]
+            if w <= cutoff:
+                continue
+            yk = scal[k, BETA0]
+            for i in range(n_in):
+                yk += slopes[k, i] * (x[i] - vec[k, MEAN_X, i])
+            sum_w += w
+            sum_wy += w * yk
+            if with_conf:
+                nu = n_used(k, nreg, proj, n_in)
+                for i in range(n_in):
+                    dx[i] = x[i] - vec[k, MEAN_X, i]
+                project(k, dx, pvec, nu, s, xu)
+                ss = 0.0
+                for j in range(nu):
+                    ss += s[j] * s[j] / proj[k, SS2, j]
+                var = proj[k, SUM_ECV2, nu - 1] / (proj[k, SUM_W, nu - 1] - scal[k, SSP])
+                sum_conf += w * var * (1.0 + w * ss)
+                sum_wyy += w * yk * yk
+        wmax[row] = activation(q_min, kernel)[0] if K > 0 else 0.0
+        if sum_w > 0.0:
+            out[row] = sum_wy / sum_w
+            if with_conf:
+                spread = sum_conf + sum_wyy - sum_wy * out[row]
+                conf[row] = math.sqrt(abs(spread)) / sum_w
+        else:
+            out[row] = 0.0
+            if with_conf:
+                conf[row] = 1e20

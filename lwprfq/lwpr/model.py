@@ -1,0 +1,618 @@
+"""The LWPR estimator: parameters, validation and the Python-facing API."""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_float_array, as_generator, check_number
+from ..exceptions import not_fitted
+from . import _kernels as K
+from . import _layout as L
+
+_KERNELS = {"gaussian": L.GAUSSIAN, "bisquare": L.BISQUARE}
+
+
+@dataclass(frozen=True)
+class ReceptiveFields:
+    """Read-only snapshot of the receptive fields of one output.
+
+    ``center`` and ``D`` are in input units (so that ellipses can be drawn
+    over the data); the PLS quantities (``U``, ``P``, ``beta``, ``mean_x``)
+    live in the model's normalised input space ``x / norm_in``.  Projection
+    arrays have ``n_in`` slots per field, of which the first ``n_proj`` are
+    in use.
+    """
+
+    center: np.ndarray  #: (K, n_in) centres c
+    D: np.ndarray  #: (K, n_in, n_in) distance metrics
+    M: np.ndarray  #: (K, n_in, n_in) upper-triangular factors, D = M^T M (normalised)
+    n_proj: np.ndarray  #: (K,) PLS projections per field
+    U: np.ndarray  #: (K, n_in, n_in) projection directions, row j = direction j
+    P: np.ndarray  #: (K, n_in, n_in) input regression (loading) vectors
+    beta: np.ndarray  #: (K, n_in) coefficients of the projections
+    beta0: np.ndarray  #: (K,) offsets (normalised output units)
+    mean_x: np.ndarray  #: (K, n_in) local weighted input means (normalised)
+    n_data: np.ndarray  #: (K,) forgetting-weighted number of updates
+    trusted: np.ndarray  #: (K,) whether the field is used in predictions
+    norm_in: np.ndarray  #: (n_in,) the input normalisation in force
+
+    def __len__(self) -> int:
+        return self.center.shape[0]
+
+
+class LWPR:
+    """Locally Weighted Projection Regression (Vijayakumar et al. 2005).
+
+    An incremental, non-parametric regressor: a set of receptive fields
+    (RFs), each a locally linear model fitted by incremental weighted partial
+    least squares (PLS) inside a Gaussian window ``w = exp(-(x-c)^T D (x-c)/2)``.
+    A sample that activates no RF above ``w_gen`` creates one at itself; the
+    distance metric ``D = M^T M`` of every RF is adapted (``update_D``) by
+    stochastic gradient descent on a penalised leave-one-out cross-validation
+    cost, with IDBD learning rates when ``meta`` is on; PLS grows a direction
+    when the last one cut the cross-validation error below ``add_threshold``
+    times the previous one's.  Predictions are the activation-weighted mean
+    of the trusted RFs (eq. 9 of the Fitted-Q paper).
+
+    Every statistic, update and threshold follows the reference C library of
+    Klanke & Vijayakumar (2007), whose defaults are used.
+
+    Parameters
+    ----------
+    n_in : int or None
+        Input dimension; ``None`` takes it from the first data seen.
+    n_out : int or None
+        Output dimension, each output with its own set of RFs; ``None``
+        takes it from the first targets (1 for a 1-D ``y``).
+    init_D : float, array of shape (n_in,) or (n_in, n_in)
+        Distance metric of a new RF (in normalised input units): a scalar
+        ``d`` means ``d * I``, a vector a diagonal matrix.  It must be
+        symmetric positive definite, and diagonal when ``diag_only``.
+    init_alpha : float or array of shape (n_in, n_in)
+        Initial learning rate(s) of the metric update.
+    w_gen : float in (0, 1)
+        A sample activating no RF above this creates a new RF.
+    w_prune : float > 0
+        When two RFs are both activated above this, the wider one is
+        removed (``>= 1`` disables pruning for the Gaussian kernel).
+    penalty : float >= 0
+        Weight P of the penalty on the size of D in eq. (10).
+    init_lambda, final_lambda, tau_lambda : float
+        The forgetting factor of each projection starts at ``init_lambda``
+        and moves towards ``final_lambda`` with rate ``1 - tau_lambda`` at
+        each update of its RF.
+    add_threshold : float > 0
+        Ratio of successive cross-validation errors below which a PLS
+        projection is added.
+    init_S2 : float > 0
+        Initial sum of squared projections (a regulariser of beta).
+    meta : bool
+        Learn the metric's learning rates with IDBD.
+    meta_rate : float > 0
+        Meta learning rate.
+    diag_only : bool
+        Keep D diagonal.
+    update_D : bool
+        Learn the distance metrics; ``False`` keeps every D at its initial value.
+    kernel : {"gaussian", "bisquare"}
+        Weighting kernel.
+    norm_in : float or array of shape (n_in,)
+        Inputs are divided by this before anything else.
+    norm_out : float or array of shape (n_out,)
+        Targets are divided by this; predictions are multiplied back.
+
+    Attributes
+    ----------
+    n_in_, n_out_ : int
+        Dimensions in use.
+    n_features_in_ : int
+        Same as ``n_in_`` (scikit-learn's name).
+    n_data_ : int
+        Number of samples seen since the last reset.
+
+    Notes
+    -----
+    Deviations from the reference library, all without effect on results
+    except in rounding: predictions compute each RF's affine map once per
+    ``predict`` call (the library caches the same slopes after Jacobian
+    queries); ``n_in`` and ``n_out`` may be left to the data; the model-level
+    running input mean and variance of the library (reported, never used by
+    the algorithm) are not kept.
+    """
+
+    def __init__(
+        self,
+        n_in=None,
+        n_out=None,
+        *,
+        init_D=25.0,
+        init_alpha=50.0,
+        w_gen=0.1,
+        w_prune=1.0,
+        penalty=1e-6,
+        init_lambda=0.999,
+        final_lambda=0.99999,
+        tau_lambda=0.9999,
+        add_threshold=0.5,
+        init_S2=1e-10,
+        meta=False,
+        meta_rate=250.0,
+        diag_only=True,
+        update_D=True,
+        kernel="gaussian",
+        norm_in=1.0,
+        norm_out=1.0,
+    ):
+        self.n_in = n_in
+        self.n_out = n_out
+        self.init_D = init_D
+        self.init_alpha = init_alpha
+        self.w_gen = w_gen
+        self.w_prune = w_prune
+        self.penalty = penalty
+        self.init_lambda = init_lambda
+        self.final_lambda = final_lambda
+        self.tau_lambda = tau_lambda
+        self.add_threshold = add_threshold
+        self.init_S2 = init_S2
+        self.meta = meta
+        self.meta_rate = meta_rate
+        self.diag_only = diag_only
+        self.update_D = update_D
+        self.kernel = kernel
+        self.norm_in = norm_in
+        self.norm_out = norm_out
+
+    # ------------------------------------------------------------------
+    # scikit-learn protocol
+
+    @classmethod
+    def _param_names(cls) -> list[str]:
+        sig = inspect.signature(cls.__init__)
+        return [p for p in sig.parameters if p != "self"]
+
+    def get_params(self, deep: bool = True) -> dict:
+        """Constructor parameters, as given."""
+        return {name: getattr(self, name) for name in self._param_names()}
+
+    def set_params(self, **params) -> "LWPR":
+        """Set constructor parameters; they take effect at the next update.
+
+        A fitted model keeps its receptive fields: new metric or threshold
+        values apply from then on.  ``n_in``, ``n_out`` and ``diag_only``
+        can only change before fitting or through ``fit``, which resets.
+        """
+        valid = self._param_names()
+        for name, value in params.items():
+            if name not in valid:
+                raise ValueError(f"invalid parameter {name!r} for LWPR; valid parameters: {', '.join(valid)}")
+            setattr(self, name, value)
+        return self
+
+    def __setattr__(self, name, value):
+        # a changed parameter is validated again before it is used
+        if name in _PARAM_NAMES:
+            self.__dict__.pop("_checked", None)
+        object.__setattr__(self, name, value)
+
+    def __repr__(self) -> str:
+        defaults = inspect.signature(type(self).__init__).parameters
+        shown = []
+        for name in self._param_names():
+            value = getattr(self, name)
+            default = defaults[name].default
+            if isinstance(value, np.ndarray) or not _same(value, default):
+                shown.append(f"{name}={value!r}")
+        return f"LWPR({', '.join(shown)})"
+
+    def __sklearn_is_fitted__(self) -> bool:
+        return hasattr(self, "n_in_")
+
+    def __sklearn_tags__(self):
+        # Only called by scikit-learn, which is then importable.
+        from sklearn.utils import RegressorTags, Tags, TargetTags
+
+        return Tags(
+            estimator_type="regressor",
+            target_tags=TargetTags(required=True, multi_output=True, single_output=True),
+            regressor_tags=RegressorTags(poor_score=True),
+        )
+
+    def score(self, X, y) -> float:
+        """Coefficient of determination R^2 of ``predict(X)`` against ``y``."""
+        y = np.asarray(y, dtype=np.float64)
+        pred = self.predict(X).reshape(y.shape)
+        ss_res = ((y - pred) ** 2).sum(axis=0)
+        ss_tot = ((y - y.mean(axis=0)) ** 2).sum(axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r2 = np.where(ss_tot > 0, 1.0 - ss_res / np.where(ss_tot > 0, ss_tot, 1.0), 0.0)
+        return float(np.mean(r2))
+
+    # ------------------------------------------------------------------
+    # validation, in one place
+
+    def _check_params(self, n_in: int, n_out: int) -> dict:
+        """Validate every parameter for the given dimensions.
+
+        Returns the arrays the kernels need; raises ``ValueError`` naming
+        the first impossible parameter.  Nothing is modified.
+        """
+        n = n_in
+        par = np.zeros(L.N_PAR)
+        par[L.W_GEN] = check_number(self.w_gen, "w_gen", low=0.0, high=1.0, low_open=True, high_open=True)
+        par[L.W_PRUNE] = check_number(self.w_prune, "w_prune", low=0.0, low_open=True)
+        par[L.PENALTY] = check_number(self.penalty, "penalty", low=0.0)
+        par[L.INIT_LAMBDA] = check_number(self.init_lambda, "init_lambda", low=0.0, high=1.0, low_open=True)
+        par[L.FINAL_LAMBDA] = check_number(self.final_lambda, "final_lambda", low=0.0, high=1.0, low_open=True)
+        par[L.TAU_LAMBDA] = check_number(self.tau_lambda, "tau_lambda", low=0.0, high=1.0)
+        par[L.ADD_THRESHOLD] = check_number(self.add_threshold, "add_threshold", low=0.0, low_open=True)
+        par[L.INIT_S2] = check_number(self.init_S2, "init_S2", low=0.0, low_open=True)
+        par[L.META_RATE] = check_number(self.meta_rate, "meta_rate", low=0.0, low_open=True)
+        for flag in ("meta", "diag_only", "update_D"):
+            value = getattr(self, flag)
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"{flag} must be True or False, got {value!r}")
+        par[L.META] = float(self.meta)
+        par[L.DIAG_ONLY] = float(self.diag_only)
+        par[L.UPDATE_D] = float(self.update_D)
+        if self.kernel not in _KERNELS:
+            raise ValueError(f"kernel must be one of {sorted(_KERNELS)}, got {self.kernel!r}")
+        par[L.KERNEL] = _KERNELS[self.kernel]
+        init = np.zeros((L.N_INIT, n, n))
+        init[L.INIT_D], init[L.INIT_M] = _metric(self.init_D, n, self.diag_only)
+        init[L.INIT_ALPHA] = _positive_matrix(self.init_alpha, n, "init_alpha")
+        return {
+            "par": par,
+            "init": init,
+            "norm_in": _positive_vector(self.norm_in, n, "norm_in"),
+            "norm_out": _positive_vector(self.norm_out, n_out, "norm_out"),
+        }
+
+    def _ensure_checked(self) -> dict:
+        checked = self.__dict__.get("_checked")
+        if checked is None:
+            if self.n_in is not None and self.n_in != self.n_in_:
+                raise ValueError(f"n_in was changed to {self.n_in} on a model fitted with n_in={self.n_in_}; call fit() to start afresh")
+            if self.n_out is not None and self.n_out != self.n_out_:
+                raise ValueError(f"n_out was changed to {self.n_out} on a model fitted with n_out={self.n_out_}; call fit() to start afresh")
+            if bool(self.diag_only) != self._diag_only_fitted:
+                raise ValueError("diag_only cannot change on a fitted model; call fit() to start afresh")
+            checked = self._check_params(self.n_in_, self.n_out_)
+            self.__dict__["_checked"] = checked
+        return checked
+
+    def _dims_from(self, X: np.ndarray, Y: np.ndarray) -> tuple[int, int]:
+        for name, value in (("n_in", self.n_in), ("n_out", self.n_out)):
+            if value is not None:
+                check_number(value, name, low=1, integer=True)
+        n_in = X.shape[1]
+        n_out = 1 if Y.ndim == 1 else Y.shape[1]
+        if self.n_in is not None and self.n_in != n_in:
+            raise ValueError(f"X has {n_in} features, but LWPR is expecting {self.n_in} features as input")
+        if self.n_out is not None and self.n_out != n_out:
+            raise ValueError(f"y has {n_out} outputs, but LWPR was constructed with n_out={self.n_out}")
+        return n_in, n_out
+
+    def _check_X(self, X, name="X") -> np.ndarray:
+        X = as_float_array(X, name, 2)
+        if X.shape[1] != self.n_in_:
+            raise ValueError(f"{name} has {X.shape[1]} features, but LWPR is expecting {self.n_in_} features as input")
+        return X
+
+    def _check_XY(self, X, Y) -> tuple[np.ndarray, np.ndarray]:
+        if Y is None:
+            raise ValueError("LWPR requires y to be passed, but the target y is None")
+        X = as_float_array(X, "X", 2)
+        Y = as_float_array(Y, "y", (1, 2))
+        if Y.shape[0] != X.shape[0]:
+            raise ValueError(f"X and y have different numbers of rows: {X.shape[0]} and {Y.shape[0]}")
+        if X.shape[0] == 0:
+            raise ValueError("X and y are empty: 0 samples given, at least 1 required")
+        if X.shape[1] == 0:
+            raise ValueError(f"X has 0 feature(s) (shape={X.shape}) while a minimum of 1 is required.")
+        return X, Y
+
+    # ------------------------------------------------------------------
+    # state
+
+    def _reset(self, n_in: int, n_out: int) -> None:
+        checked = self._check_params(n_in, n_out)
+        for name in [k for k in self.__dict__ if k.endswith("_") and not k.startswith("__")]:
+            del self.__dict__[name]
+        self.n_in_ = n_in
+        self.n_out_ = n_out
+        self.n_features_in_ = n_in
+        self.n_data_ = 0
+        self._diag_only_fitted = bool(self.diag_only)
+        self.stores_ = [L.RFStore(n_in) for _ in range(n_out)]
+        self.__dict__["_checked"] = checked
+
+    def _require_fitted(self) -> None:
+        if not hasattr(self, "n_in_"):
+            raise not_fitted("This LWPR instance has seen no data yet; call update, partial_fit or fit first")
+
+    @property
+    def n_rfs(self) -> int:
+        """Number of receptive fields, over all outputs."""
+        self._require_fitted()
+        return sum(s.n_rfs for s in self.stores_)
+
+    @property
+    def n_rfs_per_output(self) -> tuple[int, ...]:
+        self._require_fitted()
+        return tuple(s.n_rfs for s in self.stores_)
+
+    @property
+    def n_pruned(self) -> int:
+        """Number of receptive fields removed by pruning, over all outputs."""
+        self._require_fitted()
+        return int(sum(s.count[L.N_PRUNED] for s in self.stores_))
+
+    def receptive_fields(self, output: int = 0) -> ReceptiveFields:
+        """A read-only snapshot of the receptive fields of one output."""
+        self._require_fitted()
+        if not 0 <= output < self.n_out_:
+            raise ValueError(f"output must lie in [0, {self.n_out_}), got {output}")
+        st = self.stores_[output]
+        k = st.n_rfs
+        norm = self._ensure_checked()["norm_in"]
+
+        def ro(a):
+            a = np.array(a, copy=True)
+            a.flags.writeable = False
+            return a
+
+        return ReceptiveFields(
+            center=ro(st.vec[:k, L.C] * norm),
+            D=ro(st.mat[:k, L.D] / np.outer(norm, norm)),
+            M=ro(st.mat[:k, L.M]),
+            n_proj=ro(st.nreg[:k]),
+            U=ro(st.pvec[:k, L.U]),
+            P=ro(st.pvec[:k, L.P]),
+            beta=ro(st.proj[:k, L.BETA]),
+            beta0=ro(st.scal[:k, L.BETA0]),
+            mean_x=ro(st.vec[:k, L.MEAN_X]),
+            n_data=ro(st.proj[:k, L.N_DATA, 0]),
+            trusted=ro(st.scal[:k, L.TRUST] != 0.0),
+            norm_in=ro(norm),
+        )
+
+    def __eq__(self, other) -> bool:  # exact equality, for tests of copies
+        if type(other) is not type(self):
+            return NotImplemented
+        if hasattr(self, "n_in_") != hasattr(other, "n_in_"):
+            return False
+        if not all(_same(a, b) for a, b in zip(self.get_params().values(), other.get_params().values())):
+            return False
+        if not hasattr(self, "n_in_"):
+            return True
+        return (
+            self.n_data_ == other.n_data_
+            and len(self.stores_) == len(other.stores_)
+            and all(a.equals(b) for a, b in zip(self.stores_, other.stores_))
+        )
+
+    __hash__ = None
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_checked", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+    # ------------------------------------------------------------------
+    # learning
+
+    def update(self, x, y):
+        """Learn one sample; return the prediction made while updating.
+
+        As the reference library's ``update``, the returned value is the
+        weighted mean of the trusted RFs' predictions after their update.
+
+        Parameters
+        ----------
+        x : array of shape (n_in,)
+        y : float or array of shape (n_out,)
+
+        Returns
+        -------
+        float, or array of shape (n_out,) when ``n_out > 1``.
+        """
+        xa = np.asarray(x)
+        checked = self.__dict__.get("_checked")
+        if (
+            checked is not None
+            and xa.dtype == np.float64
+            and xa.shape == (self.n_in_,)
+            and self.n_out_ == 1
+            and isinstance(y, (float, int, np.floating, np.integer))
+            and not isinstance(y, bool)
+        ):
+            # fast path: the kernel checks finiteness before changing anything
+            return self._update_single(xa, float(y), checked)
+        x = as_float_array(x, "x", 1)
+        y = as_float_array(y, "y", (0, 1)).reshape(-1)
+        if not hasattr(self, "n_in_"):
+            self._reset(*self._dims_from(x[None, :], y[None, :]))
+        if x.shape[0] != self.n_in_:
+            raise ValueError(f"x has {x.shape[0]} features, but LWPR is expecting {self.n_in_} features as input")
+        if y.shape[0] != self.n_out_:
+            raise ValueError(f"y has {y.shape[0]} outputs, but the model has n_out={self.n_out_}")
+        checked = self._ensure_checked()
+        if self.n_out_ == 1:
+            return self._update_single(x, float(y[0]), checked)
+        return self._learn(x[None, :], y[None, :])[0]
+
+    def _update_single(self, x: np.ndarray, y: float, checked: dict) -> float:
+        store = self.stores_[0]
+        args = (checked["norm_in"], checked["norm_out"][0])
+        status, yp = K.update_single(x, y, *args, *store.arrays(), checked["par"], checked["init"])
+        if status == 2:
+            store.reserve(1)
+            status, yp = K.update_single(x, y, *args, *store.arrays(), checked["par"], checked["init"])
+        if status == 1:
+            as_float_array(x, "x", 1)  # names the bad entry
+            raise ValueError(f"y must be finite, got {y!r}")
+        self.n_data_ += 1
+        return yp
+
+    def partial_fit(self, X, y) -> "LWPR":
+        """Learn the rows of X, y once, in order (a compiled loop)."""
+        X, Y = self._check_XY(X, y)
+        if not hasattr(self, "n_in_"):
+            self._reset(*self._dims_from(X, Y))
+        else:
+            self._check_X(X)
+            n_out = 1 if Y.ndim == 1 else Y.shape[1]
+            if n_out != self.n_out_:
+                raise ValueError(f"y has {n_out} outputs, but the model has n_out={self.n_out_}")
+        self._learn(X, Y.reshape(X.shape[0], -1))
+        return self
+
+    def fit(self, X, y, n_epochs: int = 1, shuffle: bool = False, random_state=None) -> "LWPR":
+        """Start afresh, then learn X, y for ``n_epochs`` passes.
+
+        Parameters
+        ----------
+        n_epochs : int
+            Passes over the data.
+        shuffle : bool
+            Present each pass in a new random order.
+        random_state : None, int, SeedSequence or Generator
+            Source of the shuffling order.
+        """
+        X, Y = self._check_XY(X, y)
+        n_epochs = check_number(n_epochs, "n_epochs", low=1, integer=True)
+        self._reset(*self._dims_from(X, Y))
+        Y = Y.reshape(X.shape[0], -1)
+        rng = as_generator(random_state) if shuffle else None
+        for _ in range(n_epochs):
+            if rng is None:
+                self._learn(X, Y)
+            else:
+                order = rng.permutation(X.shape[0])
+                self._learn(X[order], Y[order])
+        return self
+
+    def _learn(self, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        """Feed validated rows to every output; returns the update predictions."""
+        checked = self._ensure_checked()
+        Xn = X / checked["norm_in"]
+        Yn = Y / checked["norm_out"]
+        yp = np.empty_like(Yn)
+        for o, store in enumerate(self.stores_):
+            yo = np.ascontiguousarray(Yn[:, o])
+            out = np.empty(X.shape[0])
+            row = 0
+            while row < X.shape[0]:
+                store.reserve(1)
+                row = K.update_rows(Xn, yo, row, *store.arrays(), checked["par"], checked["init"], out)
+            yp[:, o] = out
+        self.n_data_ += X.shape[0]
+        return yp * checked["norm_out"]
+
+    # ------------------------------------------------------------------
+    # prediction
+
+    def predict(self, X, return_conf: bool = False, cutoff: float = 0.001):
+        """Predict every row of X (eq. 9 of the paper).
+
+        Parameters
+        ----------
+        X : array of shape (n_samples, n_in)
+        return_conf : bool
+            Also return the confidence bounds (one standard deviation).
+        cutoff : float
+            RFs activated at or below this are ignored.
+
+        Returns
+        -------
+        y : array of shape (n_samples,) or (n_samples, n_out) when n_out > 1
+        conf : same shape, when ``return_conf``.  1e20 where no RF is trusted.
+        """
+        self._require_fitted()
+        X = self._check_X(X)
+        cutoff = check_number(cutoff, "cutoff", low=0.0, high=1.0, high_open=True)
+        checked = self._ensure_checked()
+        Xn = X / checked["norm_in"]
+        n = X.shape[0]
+        out = np.empty((n, self.n_out_))
+        conf = np.empty((n, self.n_out_))
+        wmax = np.empty(n)
+        for o, store in enumerate(self.stores_):
+            yo = np.empty(n)
+            co = np.empty(n)
+            K.predict_rows(Xn, cutoff, *store.arrays(), checked["par"], bool(return_conf), yo, co, wmax)
+            out[:, o] = yo
+            conf[:, o] = co
+        out *= checked["norm_out"]
+        if return_conf:
+            # 1e20 marks "no trusted field": keep it unscaled
+            conf = np.where(conf >= 1e20, 1e20, conf * checked["norm_out"])
+        if self.n_out_ == 1:
+            out, conf = out[:, 0], conf[:, 0]
+        return (out, conf) if return_conf else out
+
+
+_PARAM_NAMES = frozenset(LWPR._param_names())
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(np.asarray(a), np.asarray(b))
+    return type(a) is type(b) and a == b
+
+
+def _metric(init_D, n: int, diag_only: bool) -> tuple[np.ndarray, np.ndarray]:
+    """D and its upper-triangular Cholesky factor M (D = M^T M)."""
+    D = np.asarray(init_D, dtype=np.float64) if not isinstance(init_D, str) else None
+    if D is None or D.ndim > 2:
+        raise ValueError(f"init_D must be a number, a vector or a matrix, got {init_D!r}")
+    if not np.all(np.isfinite(D)):
+        raise ValueError("init_D must be finite")
+    if D.ndim == 0:
+        D = float(D) * np.eye(n)
+    elif D.ndim == 1:
+        if D.shape != (n,):
+            raise ValueError(f"init_D as a vector must have length n_in={n}, got shape {D.shape}")
+        D = np.diag(D)
+    elif D.shape != (n, n):
+        raise ValueError(f"init_D as a matrix must have shape ({n}, {n}), got {D.shape}")
+    if not np.allclose(D, D.T, rtol=1e-12, atol=0.0):
+        raise ValueError("init_D must be symmetric")
+    if diag_only and np.any(D[~np.eye(n, dtype=bool)] != 0.0):
+        raise ValueError("init_D must be diagonal when diag_only=True")
+    try:
+        lower = np.linalg.cholesky(D)
+    except np.linalg.LinAlgError:
+        raise ValueError("init_D must be positive definite") from None
+    if not np.all(np.diag(lower) > 0):
+        raise ValueError("init_D must be positive definite")
+    return D, lower.T.copy()
+
+
+def _positive_matrix(value, n: int, name: str) -> np.ndarray:
+    a = np.asarray(value, dtype=np.float64)
+    if a.ndim == 0:
+        a = np.full((n, n), float(a))
+    if a.shape != (n, n):
+        raise ValueError(f"{name} must be a number or a ({n}, {n}) matrix, got shape {a.shape}")
+    if not (np.all(np.isfinite(a)) and np.all(a > 0)):
+        raise ValueError(f"{name} must be positive and finite")
+    return a
+
+
+def _positive_vector(value, n: int, name: str) -> np.ndarray:
+    a = np.asarray(value, dtype=np.float64)
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,):
+        raise ValueError(f"{name} must be a number or have length {n}, got shape {a.shape}")
+    if not (np.all(np.isfinite(a)) and np.all(a > 0)):
+        raise ValueError(f"{name} must be positive and finite")
+    return a

@@ -1,0 +1,413 @@
+"""Behaviour of the LWPR regressor: learning, structure, state and input checks."""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lwprfq import LWPR, NotFittedError
+from lwprfq.bench import cross2d
+
+
+def nmse(pred, truth):
+    return float(np.mean((pred - truth) ** 2) / np.var(truth))
+
+
+def cross_data(n=500, seed=0, noise=0.1):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, (n, 2))
+    return X, cross2d(X) + noise * rng.standard_normal(n)
+
+
+@pytest.fixture(scope="module")
+def cross_model():
+    X, y = cross_data()
+    return LWPR(2, init_D=50.0, init_alpha=250.0, w_gen=0.2).fit(X, y, n_epochs=20, shuffle=True, random_state=0)
+
+
+# ----------------------------------------------------------------------------
+# learning
+
+
+def test_linear_function_is_learnt_by_one_wide_field():
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1, 1, (3000, 2))
+    y = 2.0 * X[:, 0] - X[:, 1] + 0.5
+    # forgetting discounts the first, poorly oriented PLS estimates
+    model = LWPR(2, init_D=1e-3, update_D=False).fit(X, y, n_epochs=5)
+    assert model.n_rfs == 1
+    Xt = rng.uniform(-1, 1, (500, 2))
+    assert nmse(model.predict(Xt), 2.0 * Xt[:, 0] - Xt[:, 1] + 0.5) < 1e-6
+
+
+def test_1d_nonlinear_function():
+    rng = np.random.default_rng(2)
+    X = rng.uniform(0, 1, (500, 1))
+    f = lambda x: np.sin(2 * np.pi * x[:, 0])  # noqa: E731
+    y = f(X) + 0.05 * rng.standard_normal(500)
+    model = LWPR(1, init_D=50.0, w_gen=0.2).fit(X, y, n_epochs=20, shuffle=True, random_state=0)
+    grid = np.linspace(0.05, 0.95, 200)[:, None]
+    assert nmse(model.predict(grid), f(grid)) < 0.01
+    assert 3 <= model.n_rfs <= 40
+
+
+def test_cross2d_accuracy_and_size(cross_model):
+    g = np.linspace(-1, 1, 41)
+    G = np.array(np.meshgrid(g, g)).reshape(2, -1).T
+    assert nmse(cross_model.predict(G), cross2d(G)) < 0.06
+    assert 35 <= cross_model.n_rfs <= 65
+
+
+def test_fields_are_created_where_data_arrive_and_not_elsewhere():
+    rng = np.random.default_rng(3)
+    X = rng.uniform(0.0, 0.5, (400, 2))
+    model = LWPR(2, init_D=100.0, update_D=False).fit(X, X.sum(1))
+    centres = model.receptive_fields().center
+    assert model.n_rfs > 5
+    assert np.all((centres >= 0.0) & (centres <= 0.5))
+    far = np.array([[-1.0, -1.0], [1.0, 1.0]])
+    pred, conf = model.predict(far, return_conf=True)
+    assert np.all(pred == 0.0) and np.all(conf == 1e20)
+
+
+def test_constant_metric_never_changes():
+    X, y = cross_data(300)
+    model = LWPR(2, init_D=[30.0, 60.0], update_D=False).fit(X, y, n_epochs=5, shuffle=True, random_state=1)
+    D = model.receptive_fields().D
+    assert np.array_equal(D, np.broadcast_to(np.diag([30.0, 60.0]), D.shape))
+
+
+@pytest.mark.parametrize("diag_only, meta", [(True, False), (True, True), (False, False), (False, True)])
+def test_learnt_metric_changes_and_stays_positive_definite(diag_only, meta):
+    X, y = cross_data(500, seed=4)
+    model = LWPR(2, init_D=50.0, init_alpha=250.0, w_gen=0.2, diag_only=diag_only, meta=meta)
+    model.fit(X, y, n_epochs=10, shuffle=True, random_state=2)
+    D = model.receptive_fields().D
+    assert not np.allclose(D, np.broadcast_to(50.0 * np.eye(2), D.shape))
+    assert np.all(np.linalg.eigvalsh(D) > 0)
+    if diag_only:
+        assert np.all(D[:, 0, 1] == 0.0)
+    else:
+        assert np.any(D[:, 0, 1] != 0.0)
+    g = np.linspace(-1, 1, 21)
+    G = np.array(np.meshgrid(g, g)).reshape(2, -1).T
+    assert nmse(model.predict(G), cross2d(G)) < 0.15
+
+
+def test_projections_are_added_when_they_help():
+    rng = np.random.default_rng(5)
+    # correlated inputs: PLS needs several directions for a linear target
+    A = rng.standard_normal((5, 5))
+    X = rng.uniform(-1, 1, (4000, 5)) @ A / 3
+    w = np.array([1.0, -2.0, 0.5, 3.0, -1.0])
+    model = LWPR(5, init_D=1e-3, update_D=False).fit(X, X @ w + 0.01 * rng.standard_normal(4000))
+    assert model.receptive_fields().n_proj.max() > 2
+    # a noisy target of one input is explained by the first direction: the
+    # second only fits noise, and no third is added
+    Xi = rng.uniform(-1, 1, (4000, 5))
+    model1 = LWPR(5, init_D=1e-3, update_D=False).fit(Xi, Xi[:, 0] + 0.1 * rng.standard_normal(4000))
+    assert model1.receptive_fields().n_proj.max() == 2
+
+
+def test_pruning_fires_when_two_fields_overlap():
+    rng = np.random.default_rng(6)
+    X = rng.uniform(-1, 1, (2000, 1))
+    y = np.sin(3 * X[:, 0])
+    pruned = LWPR(1, init_D=25.0, w_gen=0.9, w_prune=0.95, update_D=False).fit(X, y)
+    kept = LWPR(1, init_D=25.0, w_gen=0.9, w_prune=1.0, update_D=False).fit(X, y)
+    assert pruned.n_pruned > 0
+    assert kept.n_pruned == 0
+    assert pruned.n_rfs < kept.n_rfs
+
+
+def test_forgetting_sets_how_fast_a_field_follows_a_change():
+    rng = np.random.default_rng(7)
+    X = rng.uniform(-1, 1, (3000, 1))
+    Xnew = rng.uniform(-1, 1, (150, 1))
+    errors = {}
+    for lam in (0.9, 0.9999):
+        model = LWPR(1, init_D=1e-3, update_D=False, init_lambda=lam, final_lambda=lam)
+        model.fit(X, X[:, 0])
+        model.partial_fit(Xnew, Xnew[:, 0] + 1.0)  # the function jumps by one
+        errors[lam] = abs(float(model.predict([[0.0]])[0]) - 1.0)
+    assert errors[0.9] < 0.05
+    assert errors[0.9999] > 0.5
+
+
+def test_update_and_partial_fit_give_the_same_model():
+    X, y = cross_data(300, seed=8)
+    a = LWPR(2, init_D=50.0, w_gen=0.2)
+    preds = [a.update(x, t) for x, t in zip(X, y)]
+    b = LWPR(2, init_D=50.0, w_gen=0.2).partial_fit(X, y)
+    assert a == b
+    assert np.isfinite(preds).all() and preds[-1] != 0.0
+
+
+def test_outputs_are_learnt_independently():
+    X, y = cross_data(300, seed=9)
+    Y = np.column_stack([y, X[:, 0] - X[:, 1]])
+    both = LWPR(2, init_D=40.0).fit(X, Y)
+    for o in range(2):
+        single = LWPR(2, init_D=40.0).fit(X, Y[:, o])
+        assert np.array_equal(both.predict(X)[:, o], single.predict(X))
+    assert both.n_rfs_per_output == tuple(LWPR(2, init_D=40.0).fit(X, Y[:, o]).n_rfs for o in range(2))
+
+
+def test_normalisation_is_applied_to_inputs_and_outputs():
+    X, y = cross_data(300, seed=10)
+    plain = LWPR(2, init_D=50.0).fit(X, y)
+    scaled = LWPR(2, init_D=50.0, norm_in=[10.0, 0.1], norm_out=100.0).fit(X * [10.0, 0.1], 100.0 * y)
+    np.testing.assert_allclose(scaled.predict(X * [10.0, 0.1]), 100.0 * plain.predict(X), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(scaled.receptive_fields().center, plain.receptive_fields().center * [10.0, 0.1])
+
+
+def test_confidence_grows_away_from_the_data(cross_model):
+    inside = np.array([[0.0, 0.0], [0.3, -0.3]])
+    edge = np.array([[1.15, 1.15], [-1.15, 1.15]])
+    _, c_in = cross_model.predict(inside, return_conf=True)
+    _, c_edge = cross_model.predict(edge, return_conf=True)
+    assert np.all(c_in > 0) and c_edge.min() > c_in.max()
+
+
+def test_bisquare_kernel_learns():
+    X, y = cross_data(500, seed=11)
+    model = LWPR(2, init_D=30.0, w_gen=0.2, kernel="bisquare").fit(X, y, n_epochs=10, shuffle=True, random_state=0)
+    g = np.linspace(-1, 1, 21)
+    G = np.array(np.meshgrid(g, g)).reshape(2, -1).T
+    assert nmse(model.predict(G), cross2d(G)) < 0.2
+
+
+def test_receptive_field_view_is_read_only(cross_model):
+    rfs = cross_model.receptive_fields()
+    assert len(rfs) == cross_model.n_rfs
+    with pytest.raises(ValueError):
+        rfs.center[0, 0] = 1.0
+    assert rfs.U.shape == (len(rfs), 2, 2) and rfs.trusted.dtype == bool
+
+
+# ----------------------------------------------------------------------------
+# state
+
+
+def test_pickle_and_copy_round_trip_exactly(cross_model):
+    X, y = cross_data(50, seed=12)
+    for clone in (pickle.loads(pickle.dumps(cross_model)), copy.deepcopy(cross_model)):
+        assert clone == cross_model
+        assert np.array_equal(clone.predict(X), cross_model.predict(X))
+        a, b = copy.deepcopy(cross_model), clone
+        a.partial_fit(X, y)
+        b.partial_fit(X, y)
+        assert a == b
+
+
+def test_same_seed_same_model():
+    X, y = cross_data(200, seed=13)
+    a = LWPR(2).fit(X, y, n_epochs=3, shuffle=True, random_state=5)
+    b = LWPR(2).fit(X, y, n_epochs=3, shuffle=True, random_state=5)
+    c = LWPR(2).fit(X, y, n_epochs=3, shuffle=True, random_state=6)
+    assert a == b and a != c
+
+
+def test_fit_resets():
+    X, y = cross_data(200, seed=14)
+    model = LWPR(2).fit(X, y)
+    first = model.predict(X)
+    model.fit(X, y)
+    assert np.array_equal(model.predict(X), first) and model.n_data_ == 200
+
+
+def test_compiled_and_pure_python_paths_agree(tmp_path):
+    script = """
+import json, sys
+import numpy as np
+from lwprfq import LWPR
+from lwprfq.bench import cross2d
+rng = np.random.default_rng(0)
+X = rng.uniform(-1, 1, (150, 3)); y = cross2d(X) + 0.1 * rng.standard_normal(150)
+out = {}
+for name, kw in {"diag": {}, "full_meta": {"diag_only": False, "meta": True}}.items():
+    m = LWPR(3, init_D=20.0, w_gen=0.3, **kw).fit(X, y, n_epochs=3, shuffle=True, random_state=1)
+    p, c = m.predict(X[:40], return_conf=True)
+    out[name] = {"n_rfs": m.n_rfs, "pred": p.tolist(), "conf": c.tolist(),
+                 "D": m.receptive_fields().D.tolist(), "upd": m.update(X[0], float(y[0]))}
+json.dump(out, sys.stdout)
+"""
+    results = {}
+    for jit in ("0", "1"):
+        env = dict(os.environ, NUMBA_DISABLE_JIT=jit)
+        proc = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True)
+        results[jit] = json.loads(proc.stdout)
+    for name in results["0"]:
+        a, b = results["0"][name], results["1"][name]
+        assert a["n_rfs"] == b["n_rfs"]
+        for key in ("pred", "conf", "D", "upd"):
+            np.testing.assert_allclose(a[key], b[key], rtol=1e-9, atol=1e-12)
+
+
+# ----------------------------------------------------------------------------
+# input checks
+
+
+def test_predict_before_fit_raises():
+    with pytest.raises(NotFittedError):
+        LWPR(2).predict(np.zeros((1, 2)))
+
+
+BAD_SAMPLES = [
+    (np.array([np.nan, 0.0]), 1.0, "NaN"),
+    (np.array([0.0, np.inf]), 1.0, "inf"),
+    (np.array([0.0, 0.0]), np.nan, "finite"),
+    (np.array([0.0, 0.0, 0.0]), 1.0, "features"),
+    (np.array([[0.0, 0.0]]), 1.0, "1-D"),
+    (np.array([0.0, 0.0]), [1.0, 2.0], "outputs"),
+]
+
+
+@pytest.mark.parametrize("x, y, message", BAD_SAMPLES)
+def test_bad_samples_raise_and_leave_the_model_unchanged(cross_model, x, y, message):
+    model = copy.deepcopy(cross_model)
+    with pytest.raises(ValueError, match=message):
+        model.update(x, y)
+    assert model == cross_model
+
+
+@pytest.mark.parametrize(
+    "X, y, message",
+    [
+        (np.array([[0.0, 0.0], [np.nan, 1.0]]), np.zeros(2), "NaN at index \\(1, 0\\)"),
+        (np.zeros((2, 2)), np.array([0.0, np.inf]), "inf"),
+        (np.zeros((2, 3)), np.zeros(2), "3 features"),
+        (np.zeros((3, 2)), np.zeros(2), "different numbers of rows"),
+        (np.zeros((0, 2)), np.zeros(0), "0 samples"),
+        (np.zeros(2), np.zeros(2), "2-D"),
+        (np.zeros((2, 2)) + 1j, np.zeros(2), "Complex"),
+    ],
+)
+def test_bad_batches_raise_and_leave_the_model_unchanged(cross_model, X, y, message):
+    model = copy.deepcopy(cross_model)
+    with pytest.raises(ValueError, match=message):
+        model.partial_fit(X, y)
+    assert model == cross_model
+
+
+@pytest.mark.parametrize(
+    "X, message",
+    [(np.array([[np.nan, 0.0]]), "NaN"), (np.zeros((1, 3)), "3 features"), (np.zeros(2), "2-D")],
+)
+def test_bad_queries_raise(cross_model, X, message):
+    with pytest.raises(ValueError, match=message):
+        cross_model.predict(X)
+
+
+def test_strings_are_rejected():
+    with pytest.raises((TypeError, ValueError)):
+        LWPR(2).fit(np.array([["a", "b"]]), [1.0])
+
+
+IMPOSSIBLE = [
+    ({"init_D": -1.0}, "positive definite"),
+    ({"init_D": [[1.0, 2.0], [2.0, 1.0]], "diag_only": False}, "positive definite"),
+    ({"init_D": [[1.0, 0.5], [0.0, 1.0]], "diag_only": False}, "symmetric"),
+    ({"init_D": [[2.0, 0.5], [0.5, 2.0]]}, "diagonal"),
+    ({"init_D": [1.0, 2.0, 3.0]}, "length"),
+    ({"init_D": np.nan}, "finite"),
+    ({"init_alpha": 0.0}, "init_alpha"),
+    ({"w_gen": 0.0}, "w_gen"),
+    ({"w_gen": 1.5}, "w_gen"),
+    ({"w_prune": -0.1}, "w_prune"),
+    ({"penalty": -1e-6}, "penalty"),
+    ({"init_lambda": 1.2}, "init_lambda"),
+    ({"final_lambda": 0.0}, "final_lambda"),
+    ({"tau_lambda": -0.1}, "tau_lambda"),
+    ({"add_threshold": 0.0}, "add_threshold"),
+    ({"init_S2": 0.0}, "init_S2"),
+    ({"meta_rate": -1.0}, "meta_rate"),
+    ({"meta": "yes"}, "meta"),
+    ({"kernel": "triangle"}, "kernel"),
+    ({"norm_in": 0.0}, "norm_in"),
+    ({"norm_out": [1.0, 2.0]}, "norm_out"),
+    ({"n_in": 0}, "n_in"),
+    ({"w_gen": "0.1"}, "w_gen"),
+]
+
+
+@pytest.mark.parametrize("params, message", IMPOSSIBLE)
+def test_impossible_parameters_raise_on_fit(params, message):
+    X, y = cross_data(20)
+    model = LWPR(None, **{k: v for k, v in params.items() if k != "n_in"})
+    if "n_in" in params:
+        model.set_params(n_in=params["n_in"])
+    with pytest.raises(ValueError, match=message):
+        model.fit(X, y)
+    assert not hasattr(model, "n_in_")
+
+
+@pytest.mark.parametrize("params, message", [p for p in IMPOSSIBLE if not {"n_in", "diag_only"} & set(p[0])])
+def test_impossible_parameters_leave_a_fitted_model_unchanged(cross_model, params, message):
+    model = copy.deepcopy(cross_model)
+    before = copy.deepcopy(model)
+    model.set_params(**params)
+    X, y = cross_data(5, seed=1)
+    with pytest.raises(ValueError, match=message):
+        model.partial_fit(X, y)
+    with pytest.raises(ValueError, match=message):
+        model.update(X[0], float(y[0]))
+    model.set_params(**before.get_params())
+    assert model == before
+
+
+def test_structural_parameters_cannot_change_after_fitting(cross_model):
+    model = copy.deepcopy(cross_model)
+    model.set_params(diag_only=False)
+    with pytest.raises(ValueError, match="diag_only"):
+        model.update(np.zeros(2), 0.0)
+    model.set_params(diag_only=True, n_in=3)
+    with pytest.raises(ValueError, match="n_in"):
+        model.partial_fit(np.zeros((1, 2)), [0.0])
+
+
+def test_unknown_parameter_is_named():
+    with pytest.raises(ValueError, match="w_gne"):
+        LWPR().set_params(w_gne=0.2)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5), st.floats(-10, 10)), min_size=1, max_size=60),
+)
+def test_finite_data_give_finite_predictions(rows):
+    data = np.array(rows)
+    model = LWPR(2, init_D=5.0).fit(data[:, :2], data[:, 2])
+    pred, conf = model.predict(data[:, :2], return_conf=True)
+    assert np.isfinite(pred).all() and np.all(conf >= 0)
+
+
+# ----------------------------------------------------------------------------
+# scikit-learn
+
+
+def test_get_params_returns_what_was_given():
+    D = np.diag([1.0, 2.0])
+    model = LWPR(2, init_D=D, w_gen=0.3)
+    assert model.get_params()["init_D"] is D
+    assert model.get_params()["w_gen"] == 0.3
+    assert "w_gen=0.3" in repr(model)
+
+
+def test_scikit_learn_check_estimator():
+    sklearn = pytest.importorskip("sklearn")
+    from sklearn.base import clone
+    from sklearn.utils.estimator_checks import check_estimator
+
+    check_estimator(LWPR())
+    assert clone(LWPR(2, w_gen=0.3)).get_params() == LWPR(2, w_gen=0.3).get_params()
+    assert sklearn.__version__
