@@ -10,6 +10,7 @@ call of each kernel (numba's compilation or cache load) is excluded.
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 
@@ -79,20 +80,29 @@ def run_task(task: Task, seed: int) -> dict:
         "n_rfs": model.n_rfs,
         "updates_per_s": order.size / t_fit,
         "predictions_per_s": queries.shape[0] / t_pred,
-        "update_overhead_us": _update_overhead(model, X, y, order.size / t_fit),
+        "update_overhead_us": _update_overhead(model, X, y),
     }
 
 
-def _update_overhead(model: LWPR, X: np.ndarray, y: np.ndarray, rate: float, n: int = 2000) -> float:
-    """Microseconds one ``update`` call costs beyond a compiled per-sample step."""
+def _update_overhead(model: LWPR, X: np.ndarray, y: np.ndarray, n: int = 2000) -> float:
+    """Microseconds one ``update`` call costs beyond the compiled loop.
+
+    Two copies of the trained model learn the same ``n`` rows, one through
+    ``partial_fit`` and one through ``update`` calls; the difference per row
+    is the Python-side overhead of a single update.
+    """
     rows = np.arange(n) % X.shape[0]
+    batch, single = copy.deepcopy(model), copy.deepcopy(model)
+    t0 = time.perf_counter()
+    batch.partial_fit(X[rows], y[rows])
+    t_batch = time.perf_counter() - t0
     xs = [X[i] for i in rows]
     ys = [float(y[i]) for i in rows]
     t0 = time.perf_counter()
     for x, t in zip(xs, ys):
-        model.update(x, t)
-    per_call = (time.perf_counter() - t0) / n
-    return 1e6 * (per_call - 1.0 / rate)
+        single.update(x, t)
+    t_single = time.perf_counter() - t0
+    return 1e6 * (t_single - t_batch) / n
 
 
 def run(task_names=None, seeds=range(5)) -> dict[str, list[dict]]:

@@ -80,10 +80,14 @@ from ._layout import (
 W_UPDATE = 0.001
 
 jit = njit(cache=True, nogil=True)
+# The update loops run without numba's reference counting (``_nrt=False``):
+# numba otherwise wraps every inlined helper call that takes arrays in atomic
+# increments and decrements, which measured at two thirds of the update time
+# (237k vs 780k updates/s on cross2d).  Such kernels cannot allocate: their
+# scratch arrays come from the caller (:func:`new_scratch`).
+jit_no_refcount = njit(cache=True, nogil=True, _nrt=False)
 # Helpers are inlined into the loops that call them.  They index the packed
-# arrays with the field number rather than taking per-field views: a view
-# made for every field and sample costs two atomic reference-count updates,
-# which profiling showed to dominate the update time.
+# arrays with the field number rather than taking per-field views.
 inline = njit(cache=True, nogil=True, inline="always")
 
 
@@ -420,6 +424,48 @@ def maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in):
 
 
 @inline
+def clear_rf(k, mat, pvec, proj, vec, scal):
+    """Zero every statistic of field k (element-wise: no temporaries)."""
+    for f in range(mat.shape[1]):
+        for i in range(mat.shape[2]):
+            for j in range(mat.shape[3]):
+                mat[k, f, i, j] = 0.0
+    for f in range(pvec.shape[1]):
+        for i in range(pvec.shape[2]):
+            for j in range(pvec.shape[3]):
+                pvec[k, f, i, j] = 0.0
+    for f in range(proj.shape[1]):
+        for j in range(proj.shape[2]):
+            proj[k, f, j] = 0.0
+    for f in range(vec.shape[1]):
+        for j in range(vec.shape[2]):
+            vec[k, f, j] = 0.0
+    for f in range(scal.shape[1]):
+        scal[k, f] = 0.0
+
+
+@inline
+def copy_rf(src, dst, mat, pvec, proj, vec, scal):
+    """Copy every statistic of field src over field dst."""
+    for f in range(mat.shape[1]):
+        for i in range(mat.shape[2]):
+            for j in range(mat.shape[3]):
+                mat[dst, f, i, j] = mat[src, f, i, j]
+    for f in range(pvec.shape[1]):
+        for i in range(pvec.shape[2]):
+            for j in range(pvec.shape[3]):
+                pvec[dst, f, i, j] = pvec[src, f, i, j]
+    for f in range(proj.shape[1]):
+        for j in range(proj.shape[2]):
+            proj[dst, f, j] = proj[src, f, j]
+    for f in range(vec.shape[1]):
+        for j in range(vec.shape[2]):
+            vec[dst, f, j] = vec[src, f, j]
+    for f in range(scal.shape[1]):
+        scal[dst, f] = scal[src, f]
+
+
+@inline
 def init_rf(k, x, y, template, init, mat, pvec, proj, vec, scal, nreg, par):
     """Create receptive field k centred at x.
 
@@ -428,11 +474,7 @@ def init_rf(k, x, y, template, init, mat, pvec, proj, vec, scal, nreg, par):
     receptive field ``template``.
     """
     n_in = x.shape[0]
-    mat[k] = 0.0
-    pvec[k] = 0.0
-    proj[k] = 0.0
-    vec[k] = 0.0
-    scal[k] = 0.0
+    clear_rf(k, mat, pvec, proj, vec, scal)
     if template < 0:
         nr = 2 if n_in > 1 else 1
         scal[k, BETA0] = y
@@ -469,11 +511,7 @@ def remove_rf(k, mat, pvec, proj, vec, scal, nreg, count):
     """Delete receptive field k, moving the last one into its place."""
     last = count[N_RFS] - 1
     if k != last:
-        mat[k] = mat[last]
-        pvec[k] = pvec[last]
-        proj[k] = proj[last]
-        vec[k] = vec[last]
-        scal[k] = scal[last]
+        copy_rf(last, k, mat, pvec, proj, vec, scal)
         nreg[k] = nreg[last]
     count[N_RFS] = last
     count[N_PRUNED] += 1
@@ -496,13 +534,15 @@ def prune(i_max, i_sec, mat, pvec, proj, vec, scal, nreg, count):
     remove_rf(victim, mat, pvec, proj, vec, scal, nreg, count)
 
 
+def new_scratch(n_in: int) -> tuple:
+    """Work arrays for the update kernels (which cannot allocate)."""
+    return np.zeros((4, n_in, n_in)), np.zeros((8, n_in)), np.zeros((n_in, n_in))
+
+
 @inline
-def make_scratch(n_in):
-    """Work arrays of one update call: views made once, not per field."""
-    mats = np.zeros((4, n_in, n_in))
-    vecs = np.empty((7, n_in))
-    xres = np.empty((n_in, n_in))
-    return mats[0], mats[1], mats[2], mats[3], vecs[0], vecs[1], vecs[2], vecs[3], vecs[4], vecs[5], vecs[6], xres
+def scratch_views(mats, vecs, xres):
+    """The named work arrays of :func:`step`, as views made once per call."""
+    return (mats[0], mats[1], mats[2], mats[3], vecs[0], vecs[1], vecs[2], vecs[3], vecs[4], vecs[5], vecs[6], xres)
 
 
 @inline
@@ -531,7 +571,20 @@ def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch):
     yp = 0.0
     sum_w = 0.0
     for k in range(count[N_RFS]):
-        q = mahalanobis(k, x, mat, vec, diag_only, dx)
+        # the distance is computed here rather than by mahalanobis(): numba
+        # adds reference counting around each inlined call taking arrays,
+        # which doubled the cost of this scan over all fields
+        q = 0.0
+        if diag_only:
+            for i in range(n_in):
+                d = x[i] - vec[k, C, i]
+                q += mat[k, D, i, i] * d * d
+        else:
+            for i in range(n_in):
+                row = 0.0
+                for j in range(n_in):
+                    row += mat[k, D, i, j] * (x[j] - vec[k, C, j])
+                q += (x[i] - vec[k, C, i]) * row
         if q < q_sec:
             if q < q_max:
                 i_sec, q_sec = i_max, q_max
@@ -570,17 +623,17 @@ def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch):
     return yp / sum_w if sum_w > 0.0 else 0.0
 
 
-@jit
-def update_rows(X, y, start, mat, pvec, proj, vec, scal, nreg, count, par, init, yp_out):
+@jit_no_refcount
+def update_rows(X, y, start, mat, pvec, proj, vec, scal, nreg, count, par, init, yp_out, mats, vecs, xres):
     """Feed rows ``start, start+1, ...`` of normalised X, y in order.
 
     ``yp_out[row]`` receives the prediction made while updating.  Stops
     early when the store is full (a row may add one field) and returns the
     index of the first row not processed.
     """
-    n, n_in = X.shape
+    n = X.shape[0]
     capacity = nreg.shape[0]
-    scratch = make_scratch(n_in)
+    scratch = scratch_views(mats, vecs, xres)
     for row in range(start, n):
         if count[N_RFS] >= capacity:
             return row
@@ -588,8 +641,8 @@ def update_rows(X, y, start, mat, pvec, proj, vec, scal, nreg, count, par, init,
     return n
 
 
-@jit
-def update_single(x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init):
+@jit_no_refcount
+def update_single(x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres):
     """One raw sample for one output: the fast path of ``LWPR.update``.
 
     Checks before touching anything; returns (status, prediction) with
@@ -603,10 +656,10 @@ def update_single(x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, cou
             return 1, 0.0
     if count[N_RFS] >= nreg.shape[0]:
         return 2, 0.0
-    xn = np.empty(n_in)
+    xn = vecs[7]
     for i in range(n_in):
         xn[i] = x[i] / norm_in[i]
-    yp = step(xn, y / norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, make_scratch(n_in))
+    yp = step(xn, y / norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch_views(mats, vecs, xres))
     return 0, yp * norm_out
 
 
@@ -637,7 +690,7 @@ def local_slopes(pvec, proj, nreg, count, n_in):
 
 
 @jit
-def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_conf, out, conf, wmax):
+def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_conf, out, conf):
     """Eq. (9) for every row of normalised X, with confidence bounds.
 
     The confidence bound follows the reference library: the weighted spread
@@ -645,11 +698,29 @@ def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_c
     sum_e_cv2 / (sum_w - SSp) * (1 + w * sum_j s_j^2 / SS2_j).
     """
     n, n_in = X.shape
-    K = count[N_RFS]
     diag_only = par[DIAG_ONLY] != 0.0
     kernel = int(par[KERNEL])
     q_cut = q_limit(cutoff, kernel)
-    slopes = local_slopes(pvec, proj, nreg, count, n_in)
+    # the trusted fields' centres, metrics and affine maps, gathered into
+    # small contiguous arrays: the scan over fields reads them for every row
+    K_all = count[N_RFS]
+    slopes_all = local_slopes(pvec, proj, nreg, count, n_in)
+    keep = np.array([k for k in range(K_all) if scal[k, TRUST] != 0.0], dtype=np.int64)
+    K = keep.shape[0]
+    centre = np.empty((K, n_in))
+    metric = np.empty((K, n_in, n_in))
+    mean = np.empty((K, n_in))
+    slope = np.empty((K, n_in))
+    beta0 = np.empty(K)
+    for t in range(K):
+        k = keep[t]
+        beta0[t] = scal[k, BETA0]
+        for i in range(n_in):
+            centre[t, i] = vec[k, C, i]
+            mean[t, i] = vec[k, MEAN_X, i]
+            slope[t, i] = slopes_all[k, i]
+            for j in range(n_in):
+                metric[t, i, j] = mat[k, D, i, j]
     dx = np.empty(n_in)
     s = np.empty(n_in)
     xu = np.empty(n_in)
@@ -659,25 +730,33 @@ def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_c
         sum_wy = 0.0
         sum_wyy = 0.0
         sum_conf = 0.0
-        q_min = np.inf
-        for k in range(K):
-            q = mahalanobis(k, x, mat, vec, diag_only, dx)
-            if q < q_min:
-                q_min = q
-            if q >= q_cut or scal[k, TRUST] == 0.0:
+        for t in range(K):
+            q = 0.0
+            if diag_only:
+                for i in range(n_in):
+                    d = x[i] - centre[t, i]
+                    q += metric[t, i, i] * d * d
+            else:
+                for i in range(n_in):
+                    row_sum = 0.0
+                    for j in range(n_in):
+                        row_sum += metric[t, i, j] * (x[j] - centre[t, j])
+                    q += (x[i] - centre[t, i]) * row_sum
+            if q >= q_cut:
                 continue
             w = activation(q, kernel)[0]
             if w <= cutoff:
                 continue
-            yk = scal[k, BETA0]
+            yk = beta0[t]
             for i in range(n_in):
-                yk += slopes[k, i] * (x[i] - vec[k, MEAN_X, i])
+                yk += slope[t, i] * (x[i] - mean[t, i])
             sum_w += w
             sum_wy += w * yk
             if with_conf:
+                k = keep[t]
                 nu = n_used(k, nreg, proj, n_in)
                 for i in range(n_in):
-                    dx[i] = x[i] - vec[k, MEAN_X, i]
+                    dx[i] = x[i] - mean[t, i]
                 project(k, dx, pvec, nu, s, xu)
                 ss = 0.0
                 for j in range(nu):
@@ -685,7 +764,6 @@ def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_c
                 var = proj[k, SUM_ECV2, nu - 1] / (proj[k, SUM_W, nu - 1] - scal[k, SSP])
                 sum_conf += w * var * (1.0 + w * ss)
                 sum_wyy += w * yk * yk
-        wmax[row] = activation(q_min, kernel)[0] if K > 0 else 0.0
         if sum_w > 0.0:
             out[row] = sum_wy / sum_w
             if with_conf:
@@ -695,3 +773,33 @@ def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_c
             out[row] = 0.0
             if with_conf:
                 conf[row] = 1e20
+
+
+@inline
+def predict_one(x, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, dx, s, xu):
+    """Eq. (9) at one normalised point, from the projections (no slopes)."""
+    n_in = x.shape[0]
+    diag_only = par[DIAG_ONLY] != 0.0
+    kernel = int(par[KERNEL])
+    q_cut = q_limit(cutoff, kernel)
+    sum_w = 0.0
+    sum_wy = 0.0
+    for k in range(count[N_RFS]):
+        if scal[k, TRUST] == 0.0:
+            continue
+        q = mahalanobis(k, x, mat, vec, diag_only, dx)
+        if q >= q_cut:
+            continue
+        w = activation(q, kernel)[0]
+        if w <= cutoff:
+            continue
+        for i in range(n_in):
+            dx[i] = x[i] - vec[k, MEAN_X, i]
+        nu = n_used(k, nreg, proj, n_in)
+        project(k, dx, pvec, nu, s, xu)
+        yk = scal[k, BETA0]
+        for j in range(nu):
+            yk += proj[k, BETA, j] * s[j]
+        sum_w += w
+        sum_wy += w * yk
+    return sum_wy / sum_w if sum_w > 0.0 else 0.0

@@ -269,6 +269,7 @@ class LWPR:
             "init": init,
             "norm_in": _positive_vector(self.norm_in, n, "norm_in"),
             "norm_out": _positive_vector(self.norm_out, n_out, "norm_out"),
+            "scratch": K.new_scratch(n),
         }
 
     def _ensure_checked(self) -> dict:
@@ -451,10 +452,11 @@ class LWPR:
     def _update_single(self, x: np.ndarray, y: float, checked: dict) -> float:
         store = self.stores_[0]
         args = (checked["norm_in"], checked["norm_out"][0])
-        status, yp = K.update_single(x, y, *args, *store.arrays(), checked["par"], checked["init"])
+        tail = (checked["par"], checked["init"], *checked["scratch"])
+        status, yp = K.update_single(x, y, *args, *store.arrays(), *tail)
         if status == 2:
             store.reserve(1)
-            status, yp = K.update_single(x, y, *args, *store.arrays(), checked["par"], checked["init"])
+            status, yp = K.update_single(x, y, *args, *store.arrays(), *tail)
         if status == 1:
             as_float_array(x, "x", 1)  # names the bad entry
             raise ValueError(f"y must be finite, got {y!r}")
@@ -511,7 +513,7 @@ class LWPR:
             row = 0
             while row < X.shape[0]:
                 store.reserve(1)
-                row = K.update_rows(Xn, yo, row, *store.arrays(), checked["par"], checked["init"], out)
+                row = K.update_rows(Xn, yo, row, *store.arrays(), checked["par"], checked["init"], out, *checked["scratch"])
             yp[:, o] = out
         self.n_data_ += X.shape[0]
         return yp * checked["norm_out"]
@@ -543,11 +545,10 @@ class LWPR:
         n = X.shape[0]
         out = np.empty((n, self.n_out_))
         conf = np.empty((n, self.n_out_))
-        wmax = np.empty(n)
         for o, store in enumerate(self.stores_):
             yo = np.empty(n)
             co = np.empty(n)
-            K.predict_rows(Xn, cutoff, *store.arrays(), checked["par"], bool(return_conf), yo, co, wmax)
+            K.predict_rows(Xn, cutoff, *store.arrays(), checked["par"], bool(return_conf), yo, co)
             out[:, o] = yo
             conf[:, o] = co
         out *= checked["norm_out"]
