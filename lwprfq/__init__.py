@@ -5,9 +5,34 @@ Dynamic Programming": LWPR, the benchmark environments, Fitted-Q in its
 three variants, the paper's evaluation criteria and its experiments.
 """
 
+from ._version import __version__
+from .envs import InvertedPendulum, MountainCar, NoiseProblem, Product, pendulum_with_noise
+from .evaluation import average_length, bellman_residual, random_policy, steps_to_goal
 from .exceptions import NotFittedError
+from .fitted_q import FittedQ, OnlineFittedQ
 from .lwpr import LWPR, ReceptiveFields
+from .regressors import LWPRRegressor, Tabular
+from .transitions import Transitions, load_transitions, random_trajectories
 
-__version__ = "0.1.0"
-
-__all__ = ["LWPR", "NotFittedError", "ReceptiveFields", "__version__"]
+__all__ = [
+    "FittedQ",
+    "InvertedPendulum",
+    "LWPR",
+    "LWPRRegressor",
+    "MountainCar",
+    "NoiseProblem",
+    "NotFittedError",
+    "OnlineFittedQ",
+    "Product",
+    "ReceptiveFields",
+    "Tabular",
+    "Transitions",
+    "__version__",
+    "average_length",
+    "bellman_residual",
+    "load_transitions",
+    "pendulum_with_noise",
+    "random_policy",
+    "random_trajectories",
+    "steps_to_goal",
+]

@@ -1,0 +1,76 @@
+"""The compiled pass of on-line Fitted-Q over LWPR models (one per action).
+
+For every transition in order: the target ``r + gamma max_a Q(s', a)`` from
+the current models (``r`` alone when s' is terminal), then one LWPR update of
+the model of the action taken.  All per-action stores go to the kernel as
+tuples, so that a whole pass runs without returning to Python except to
+grow a store that is full.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .lwpr import LWPR
+from .lwpr import _kernels as K
+from .lwpr import _layout as L
+
+CUTOFF = 0.001  # LWPR.predict's default
+
+
+def compiled_pass_applies(models) -> bool:
+    """True for LWPR models of one output, one parameter set, unit normalisation."""
+    if not models or not all(type(m) is LWPR for m in models):
+        return False
+    first = models[0].get_params()
+    for m in models:
+        params = m.get_params()
+        if params.keys() != first.keys() or any(
+            not np.array_equal(np.asarray(params[k]), np.asarray(first[k])) for k in first
+        ):
+            return False
+        if params["n_out"] not in (None, 1) or np.any(np.asarray(params["norm_in"]) != 1.0) or np.any(np.asarray(params["norm_out"]) != 1.0):
+            return False
+    return True
+
+
+def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
+    """One on-line pass over the transitions, updating ``models`` in place."""
+    n_in = S.shape[1]
+    for m in models:
+        if not hasattr(m, "n_in_"):
+            m._reset(n_in, 1)
+    checked = models[0]._ensure_checked()
+    stores = [m.stores_[0] for m in models]
+    counts_before = [int(np.sum(A == a)) for a in range(len(models))]
+    scratch = K.new_scratch(n_in)
+    row = 0
+    while row < S.shape[0]:
+        fields = tuple(tuple(getattr(st, f) for st in stores) for f in L.RFStore.FIELDS)
+        row, full = _pass(S, A, R, S2, terminal, gamma, CUTOFF, *fields, checked["par"], checked["init"], row, *scratch)
+        if full >= 0:
+            stores[full].reserve(1)
+    for m, n in zip(models, counts_before):
+        m.n_data_ += n
+
+
+@K.jit_no_refcount
+def _pass(S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start, ws_mats, ws_vecs, ws_xres):
+    n = S.shape[0]
+    n_act = len(mats)
+    scratch = K.scratch_views(ws_mats, ws_vecs, ws_xres)
+    # predict_one's work arrays: free rows of step()'s scratch between steps
+    dx, s, xu = ws_vecs[7], ws_vecs[5], ws_vecs[6]
+    for row in range(start, n):
+        target = R[row]
+        if not T[row]:
+            best = -np.inf
+            for b in range(n_act):
+                qb = K.predict_one(S2[row], cutoff, mats[b], pvecs[b], projs[b], vecs[b], scals[b], nregs[b], counts[b], par, dx, s, xu)
+                best = max(best, qb)
+            target += gamma * best
+        a = A[row]
+        if counts[a][L.N_RFS] >= nregs[a].shape[0]:
+            return row, a
+        K.step(S[row], target, mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a], counts[a], par, init, scratch)
+    return n, -1

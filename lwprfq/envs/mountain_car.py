@@ -1,0 +1,52 @@
+"""The mountain car of the paper (section V.A)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Environment
+
+
+class MountainCar(Environment):
+    """A car with too little power to climb the right hill directly.
+
+    State (p, s): position and speed.  Actions ``a`` in {-1, 0, +1}
+    (backward, nothing, forward), indices 0, 1, 2.  Dynamics (paper, section
+    V.A; left-bound rule from Sutton & Barto)::
+
+        s' = clip(s + FORCE a - GRAVITY cos(3 p), -MAX_SPEED, MAX_SPEED)
+        p' = clip(p + s', MIN_POSITION, MAX_POSITION);  s' = 0 if p' = MIN_POSITION
+
+    The transition with ``p' >= GOAL_POSITION`` is terminal and rewarded +1;
+    every other reward is 0 (the protocol's choice, after Ernst et al.'s
+    car-on-the-hill).  Starts are uniform over positions [-1.2, 0.5) and
+    speeds [-0.07, 0.07].
+    """
+
+    FORCE = 0.001
+    GRAVITY = 0.0025
+    MAX_SPEED = 0.07
+    MIN_POSITION = -1.2
+    MAX_POSITION = 0.5
+    GOAL_POSITION = 0.5
+
+    state_dim = 2
+    n_actions = 3
+    action_values = np.array([-1.0, 0.0, 1.0])
+    observation_low = np.array([MIN_POSITION, -MAX_SPEED])
+    observation_high = np.array([MAX_POSITION, MAX_SPEED])
+
+    def sample_starts(self, n, rng):
+        p = rng.uniform(self.MIN_POSITION, self.MAX_POSITION, n)
+        s = rng.uniform(-self.MAX_SPEED, self.MAX_SPEED, n)
+        return np.column_stack([p, s])
+
+    def step_batch(self, states, actions, rng):
+        states = self.check_states(states)
+        a = self.action_values[self.check_actions(actions)]
+        p, s = states[:, 0], states[:, 1]
+        s2 = np.clip(s + self.FORCE * a - self.GRAVITY * np.cos(3.0 * p), -self.MAX_SPEED, self.MAX_SPEED)
+        p2 = np.clip(p + s2, self.MIN_POSITION, self.MAX_POSITION)
+        s2 = np.where(p2 <= self.MIN_POSITION, 0.0, s2)
+        goal = p2 >= self.GOAL_POSITION
+        return np.column_stack([p2, s2]), goal.astype(np.float64), goal

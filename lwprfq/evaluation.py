@@ -1,0 +1,113 @@
+"""The paper's evaluation criteria (section V.C.1 and V.D), vectorised.
+
+A *policy* is any callable mapping an (n, state_dim) array of states to n
+action indices, e.g. ``FittedQ.greedy_action``; a *Q function* maps states
+to an (n, n_actions) array of values, e.g. a fitted ``FittedQ`` itself.
+All episodes of a criterion are simulated together with ``step_batch``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import as_generator
+
+
+@dataclass(frozen=True)
+class StepsToGoal:
+    """E[n]: the mean steps to the goal over the starts that reach it."""
+
+    mean_steps: float  #: E[n] over successful starts (NaN if none succeeds)
+    success_fraction: float  #: fraction of starts reaching the goal in time
+    steps: np.ndarray  #: steps of each start, -1 where it failed
+
+
+@dataclass(frozen=True)
+class EpisodeLengths:
+    """Mean episode length before termination, capped at ``max_steps``."""
+
+    mean_length: float  #: exact when ``complete``, else a lower bound
+    lengths: np.ndarray  #: per start; a lower bound for unfinished ones if not complete
+    complete: bool  #: False when stopped at the first fall
+    all_survived: bool  #: no episode terminated within ``max_steps``
+
+
+def _starts(starts) -> np.ndarray:
+    S = np.asarray(starts, dtype=np.float64)
+    if S.ndim != 2 or S.shape[0] == 0:
+        raise ValueError(f"starts must be a non-empty (n, state_dim) array, got shape {S.shape}")
+    return S
+
+
+def _rollout(env, policy, starts, max_steps, rng, stop_at_first_end=False):
+    """Run every start until it terminates or ``max_steps``; (end step or -1, stopped early)."""
+    states = _starts(starts)
+    rng = as_generator(rng)
+    ended = np.full(states.shape[0], -1, dtype=np.int64)
+    alive = np.arange(states.shape[0])
+    for t in range(1, max_steps + 1):
+        actions = np.asarray(policy(states), dtype=np.int64)
+        states, _, term = env.step_batch(states, actions, rng)
+        if term.any():
+            ended[alive[term]] = t
+            if stop_at_first_end:
+                return ended, t
+            alive, states = alive[~term], states[~term]
+            if alive.size == 0:
+                break
+    return ended, None
+
+
+def steps_to_goal(env, policy, starts, max_steps: int, rng=None) -> StepsToGoal:
+    """E[n] of the paper: steps to reach the goal (a terminal transition).
+
+    Failures -- starts still running after ``max_steps`` -- are excluded
+    from the mean, as in the paper; their share is ``1 - success_fraction``.
+    """
+    steps, _ = _rollout(env, policy, starts, max_steps, rng)
+    ok = steps >= 0
+    mean = float(steps[ok].mean()) if ok.any() else float("nan")
+    return StepsToGoal(mean, float(ok.mean()), steps)
+
+
+def average_length(env, policy, starts, max_steps: int, stop_at_first_fall: bool = False, rng=None) -> EpisodeLengths:
+    """Mean number of steps before termination (the pendulum's fall), capped.
+
+    With ``stop_at_first_fall`` the simulation ends as soon as one episode
+    terminates: enough to know the policy does not keep every start up
+    (Table I's test), and cheap for bad policies.  The mean is then a lower
+    bound, and ``complete`` is False.
+    """
+    ended, stopped_at = _rollout(env, policy, starts, max_steps, rng, stop_at_first_fall)
+    lengths = np.where(ended >= 0, ended, max_steps if stopped_at is None else stopped_at)
+    return EpisodeLengths(float(lengths.mean()), lengths, stopped_at is None, bool((ended < 0).all()))
+
+
+def bellman_residual(env, q, states, actions, gamma: float, n_samples: int = 1, rng=None) -> float:
+    """Eq. (11): mean of (Q(s, a) - (HQ)(s, a))^2 over the given pairs.
+
+    ``(HQ)(s, a) = E[r + gamma max_a' Q(s', a')]`` (``r`` alone when the
+    transition is terminal) is computed with the simulator, as the mean of
+    ``n_samples`` draws of s' (1 suffices for deterministic dynamics).
+    """
+    S = _starts(states)
+    A = np.asarray(actions, dtype=np.int64)
+    if A.shape != (S.shape[0],):
+        raise ValueError(f"actions must have shape ({S.shape[0]},), got {A.shape}")
+    if n_samples < 1:
+        raise ValueError(f"n_samples must be at least 1, got {n_samples}")
+    rng = as_generator(rng)
+    q_sa = np.asarray(q(S))[np.arange(S.shape[0]), A]
+    S_rep = np.tile(S, (n_samples, 1))
+    nxt, r, term = env.step_batch(S_rep, np.tile(A, n_samples), rng)
+    backup = r + gamma * np.where(term, 0.0, np.asarray(q(nxt)).max(axis=1))
+    hq = backup.reshape(n_samples, S.shape[0]).mean(axis=0)
+    return float(np.mean((q_sa - hq) ** 2))
+
+
+def random_policy(n_actions: int, rng=None):
+    """The uniform random policy over ``n_actions`` actions."""
+    rng = as_generator(rng)
+    return lambda states: rng.integers(0, n_actions, np.asarray(states).shape[0])

@@ -1,0 +1,231 @@
+"""Fitted-Q iteration (section II.B) and its on-line variant (section IV).
+
+Both learn one regressor per discrete action on the state alone, from a
+fixed set of :class:`~lwprfq.transitions.Transitions`, with inputs
+normalised by the training states' mean and standard deviation.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import check_number
+from .exceptions import NotFittedError, not_fitted
+from .lwpr import LWPR
+from .regressors import LWPRRegressor
+from .transitions import Transitions
+
+
+@dataclass
+class Iteration:
+    """What happened in one iteration (one pass, for the on-line variant)."""
+
+    iteration: int
+    delta: float  #: sup-norm change of Q on the training inputs
+    n_rfs: tuple  #: receptive fields per action (empty for other regressors)
+    seconds: float  #: wall time of the iteration, callback excluded
+    measured: dict = field(default_factory=dict)  #: what the callback returned
+
+
+class _QBase:
+    """Shared parts: parameters, normalisation, Q evaluation, stopping."""
+
+    def __init__(self, regressor=None, *, gamma=0.95, max_iterations=200, tol=None, normalize=True):
+        self.regressor = regressor
+        self.gamma = gamma
+        self.max_iterations = max_iterations
+        self.tol = tol
+        self.normalize = normalize
+
+    def _check(self, transitions) -> Transitions:
+        if not isinstance(transitions, Transitions):
+            raise ValueError(f"expected Transitions, got {type(transitions).__name__}")
+        if len(transitions) == 0:
+            raise ValueError("no transitions to learn from")
+        check_number(self.gamma, "gamma", low=0.0, high=1.0, high_open=True)
+        check_number(self.max_iterations, "max_iterations", low=1, integer=True)
+        if self.tol is not None:
+            check_number(self.tol, "tol", low=0.0)
+        return transitions
+
+    def _factory(self):
+        return self.regressor if self.regressor is not None else LWPRRegressor()
+
+    def _set_normalisation(self, T: Transitions) -> None:
+        if self.normalize:
+            self.mean_ = T.states.mean(axis=0)
+            std = T.states.std(axis=0)
+            self.scale_ = np.where(std > 0, std, 1.0)
+        else:
+            self.mean_ = np.zeros(T.state_dim)
+            self.scale_ = np.ones(T.state_dim)
+        self.n_actions_ = T.n_actions
+        self.state_dim_ = T.state_dim
+
+    def _normalise(self, states) -> np.ndarray:
+        return (np.asarray(states, dtype=np.float64) - self.mean_) / self.scale_
+
+    def _q_normalised(self, Sn: np.ndarray) -> np.ndarray:
+        out = np.zeros((Sn.shape[0], self.n_actions_))
+        for a, model in enumerate(self.models_):
+            if model is not None:
+                try:
+                    out[:, a] = model.predict(Sn)
+                except NotFittedError:  # an on-line model that has seen nothing is Q = 0
+                    pass
+        return out
+
+    def q_values(self, states) -> np.ndarray:
+        """Q(s, a) for every row of ``states`` and every action: (n, n_actions)."""
+        if not hasattr(self, "models_"):
+            raise not_fitted(f"This {type(self).__name__} has not been fitted yet; call fit first")
+        S = np.asarray(states, dtype=np.float64)
+        if S.ndim != 2 or S.shape[1] != self.state_dim_:
+            raise ValueError(f"states must have shape (n, {self.state_dim_}), got {S.shape}")
+        if not np.isfinite(S).all():
+            raise ValueError("states contain NaN or inf")
+        return self._q_normalised(self._normalise(S))
+
+    def __call__(self, states) -> np.ndarray:
+        return self.q_values(states)
+
+    def greedy_action(self, states) -> np.ndarray:
+        """argmax_a Q(s, a) for every row (ties go to the lowest index)."""
+        return np.argmax(self.q_values(states), axis=1)
+
+    def _after_iteration(self, it, delta, seconds, callback) -> bool:
+        """Record the iteration; True when a stopping rule fires."""
+        n_rfs = tuple(m.n_rfs if isinstance(m, LWPR) and hasattr(m, "n_in_") else 0 for m in self.models_)
+        record = Iteration(it, float(delta), n_rfs if any(isinstance(m, LWPR) for m in self.models_) else (), seconds)
+        self.history_.append(record)
+        self.n_iterations_ = it
+        stop = False
+        if callback is not None:
+            out = callback(it, self)
+            if isinstance(out, dict):
+                record.measured = dict(out)
+                stop = bool(out.get("stop", False))
+            else:
+                stop = bool(out)
+        if stop:
+            self.stopped_by_ = "callback"
+        elif self.tol is not None and delta < self.tol:
+            self.stopped_by_ = "tol"
+        elif it >= self.max_iterations:
+            self.stopped_by_ = "max_iterations"
+        return self.stopped_by_ is not None
+
+
+class FittedQ(_QBase):
+    """Fitted-Q iteration with one regressor per action (section II.B).
+
+    Q_0 = 0.  Iteration N computes the targets ``r + gamma max_a
+    Q_{N-1}(s', a)`` (``r`` alone on terminal transitions) and induces Q_N
+    with one fresh regressor per action, fed that action's samples once in
+    the dataset's order.  The loop stops after ``max_iterations``, when the
+    largest change of Q on the training inputs falls below ``tol``, or when
+    the callback says so.
+
+    Parameters
+    ----------
+    regressor : callable n_in -> regressor, optional
+        Factory of the per-action regressors (``fit``/``predict``); defaults
+        to :class:`~lwprfq.regressors.LWPRRegressor` (constant D, d = 25).
+    gamma : float in [0, 1)
+    max_iterations : int
+    tol : float or None
+        Sup-norm threshold of the change in Q; None disables it.
+    normalize : bool
+        Standardise inputs with the training states' mean and deviation.
+
+    Attributes
+    ----------
+    models_ : list
+        The per-action regressors of the last iteration (None for an action
+        absent from the data: its Q is 0).
+    history_ : list of :class:`Iteration`
+    n_iterations_ : int
+    stopped_by_ : {"max_iterations", "tol", "callback"}
+    """
+
+    def fit(self, transitions: Transitions, callback=None) -> "FittedQ":
+        """Run Fitted-Q on ``transitions``.
+
+        ``callback(iteration, fitted_q)`` runs after each iteration with the
+        current Q; it may return True to stop, or a dict of measurements to
+        record in ``history_`` (a true ``"stop"`` entry stops).
+        """
+        T = self._check(transitions)
+        factory = self._factory()
+        self._set_normalisation(T)
+        S = self._normalise(T.states)
+        S2 = self._normalise(T.next_states)
+        # Q is only ever needed on the states and next states, which mostly
+        # coincide along trajectories: evaluate it once per distinct state.
+        distinct, where = np.unique(np.vstack([S, S2]), axis=0, return_inverse=True)
+        where = where.reshape(-1)
+        at_s, at_next = where[: len(T)], where[len(T):]
+        rows = [np.flatnonzero(T.actions == a) for a in range(T.n_actions)]
+        bootstrap = self.gamma * (~T.terminal)
+        q = np.zeros((distinct.shape[0], T.n_actions))
+        self.models_ = [None] * T.n_actions
+        self.history_ = []
+        self.stopped_by_ = None
+        for it in range(1, self.max_iterations + 1):
+            t0 = time.perf_counter()
+            targets = T.rewards + bootstrap * q[at_next].max(axis=1)
+            self.models_ = [factory(T.state_dim).fit(S[r], targets[r]) if r.size else None for r in rows]
+            q_new = self._q_normalised(distinct)
+            delta = np.abs(q_new[at_s, T.actions] - q[at_s, T.actions]).max()
+            q = q_new
+            if self._after_iteration(it, delta, time.perf_counter() - t0, callback):
+                break
+        return self
+
+
+class OnlineFittedQ(_QBase):
+    """On-line Fitted-Q iteration (section IV, "On-line Fitted-Q iteration").
+
+    One incremental model per action, updated after every transition with
+    the target ``r + gamma max_a Q(s', a)`` from the current models; the
+    dataset is presented again and again in the same order.  An "iteration"
+    is one pass; the stopping rules are those of :class:`FittedQ`, the change
+    in Q being measured between passes.  Models that have seen no sample
+    predict 0.
+
+    The regressors must provide ``update(x, y)``; with LWPR (the default)
+    each pass runs as one compiled loop.
+    """
+
+    def fit(self, transitions: Transitions, callback=None) -> "OnlineFittedQ":
+        T = self._check(transitions)
+        factory = self._factory()
+        self._set_normalisation(T)
+        S = self._normalise(T.states)
+        S2 = self._normalise(T.next_states)
+        self.models_ = [factory(T.state_dim) for _ in range(T.n_actions)]
+        self.history_ = []
+        self.stopped_by_ = None
+        q_prev = np.zeros(len(T))
+        for it in range(1, self.max_iterations + 1):
+            t0 = time.perf_counter()
+            self._one_pass(S, T.actions, T.rewards, S2, T.terminal)
+            q_now = self._q_normalised(S)[np.arange(len(T)), T.actions]
+            delta = np.abs(q_now - q_prev).max()
+            q_prev = q_now
+            if self._after_iteration(it, delta, time.perf_counter() - t0, callback):
+                break
+        return self
+
+    def _one_pass(self, S, A, R, S2, terminal) -> None:
+        from . import _online
+
+        if _online.compiled_pass_applies(self.models_):
+            _online.lwpr_pass(self.models_, S, A, R, S2, terminal, self.gamma)
+            return
+        for s, a, r, s2, term in zip(S, A, R, S2, terminal):
+            target = r if term else r + self.gamma * self._q_normalised(s2[None, :])[0].max()
+            self.models_[a].update(s, target)

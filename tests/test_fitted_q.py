@@ -1,0 +1,126 @@
+"""Fitted-Q and on-line Fitted-Q: correctness on exact problems, rules, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lwprfq import (
+    LWPR,
+    FittedQ,
+    InvertedPendulum,
+    LWPRRegressor,
+    MountainCar,
+    NotFittedError,
+    OnlineFittedQ,
+    Tabular,
+    Transitions,
+    random_trajectories,
+)
+
+
+def test_tabular_fitted_q_converges_to_the_optimal_q(chain):
+    T = chain.all_transitions()
+    fq = FittedQ(Tabular(), gamma=0.9, max_iterations=100, tol=1e-12).fit(T)
+    S = np.arange(chain.n_states - 1.0)[:, None]
+    np.testing.assert_allclose(fq.q_values(S), chain.optimal_q(0.9), rtol=0, atol=1e-12)
+    assert fq.stopped_by_ == "tol" and fq.n_iterations_ <= chain.n_states + 1
+    assert fq.greedy_action(S).tolist() == [1] * (chain.n_states - 1)
+
+
+def test_tabular_online_fitted_q_converges_too(chain):
+    T = chain.all_transitions()
+    fq = OnlineFittedQ(Tabular(), gamma=0.9, max_iterations=200, tol=1e-9).fit(T)
+    S = np.arange(chain.n_states - 1.0)[:, None]
+    # running means of changing targets approach Q* slowly; the greedy policy is exact
+    assert fq.greedy_action(S).tolist() == [1] * (chain.n_states - 1)
+    assert fq.q_values(S)[-1, 1] == pytest.approx(1.0)
+
+
+def test_terminal_transitions_never_bootstrap():
+    # s=0 --a0--> s=1 (terminal, r=0); s=1 --a0--> s=2 (r=1).  Q(1) = 1, Q(0) must stay 0.
+    T = Transitions([[0.0], [1.0]], [0, 0], [0.0, 1.0], [[1.0], [2.0]], [True, False], n_actions=1)
+    fq = FittedQ(Tabular(), gamma=0.9, max_iterations=5, normalize=False).fit(T)
+    assert fq.q_values([[0.0], [1.0]])[:, 0].tolist() == [0.0, 1.0]
+    T2 = Transitions([[0.0], [1.0]], [0, 0], [0.0, 1.0], [[1.0], [2.0]], [False, False], n_actions=1)
+    assert FittedQ(Tabular(), gamma=0.9, max_iterations=5, normalize=False).fit(T2).q_values([[0.0]])[0, 0] == pytest.approx(0.9)
+
+
+def test_stopping_rules(chain):
+    T = chain.all_transitions()
+    fq = FittedQ(Tabular(), max_iterations=3).fit(T)
+    assert fq.n_iterations_ == 3 and len(fq.history_) == 3 and fq.stopped_by_ == "max_iterations"
+    seen = []
+
+    def stop_at_two(it, q):
+        seen.append(q.q_values([[0.0]])[0, 1])
+        return it == 2
+
+    fq = FittedQ(Tabular(), max_iterations=50).fit(T, callback=stop_at_two)
+    assert fq.n_iterations_ == 2 and fq.stopped_by_ == "callback" and len(seen) == 2
+    fq = FittedQ(Tabular(), max_iterations=50).fit(T, callback=lambda it, q: {"it2": it * 2, "stop": it == 4})
+    assert [h.measured["it2"] for h in fq.history_] == [2, 4, 6, 8]
+    deltas = [h.delta for h in FittedQ(Tabular(), max_iterations=20, tol=0.0).fit(T).history_]
+    assert deltas[0] == 1.0 and deltas[-1] == 0.0 or len(deltas) == 20
+
+
+def test_untrained_models_raise():
+    with pytest.raises(NotFittedError):
+        FittedQ().q_values(np.zeros((1, 2)))
+
+
+@pytest.fixture(scope="module")
+def car_data():
+    return random_trajectories(MountainCar(), 20, 200, rng=np.random.default_rng(0))
+
+
+def test_same_data_same_q(car_data):
+    grid = MountainCar().sample_starts(200, np.random.default_rng(1))
+    a = FittedQ(LWPRRegressor(d=5.0), max_iterations=10).fit(car_data)
+    b = FittedQ(LWPRRegressor(d=5.0), max_iterations=10).fit(car_data)
+    assert np.array_equal(a.q_values(grid), b.q_values(grid))
+    assert a.history_[-1].n_rfs == b.history_[-1].n_rfs and len(a.history_[-1].n_rfs) == 3
+
+
+def test_constant_metric_keeps_the_same_fields_every_iteration(car_data):
+    sizes = []
+    FittedQ(LWPRRegressor(d=5.0), max_iterations=6).fit(
+        car_data, callback=lambda it, q: sizes.append([m.receptive_fields().center.tolist() for m in q.models_])
+    )
+    assert all(s == sizes[0] for s in sizes)
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: FittedQ(LWPRRegressor(d=5.0), max_iterations=8),
+        lambda: FittedQ(LWPRRegressor(d=5.0, update_D=True, penalty=1e-4), max_iterations=8),
+        lambda: OnlineFittedQ(LWPRRegressor(d=5.0), max_iterations=4),
+    ],
+)
+def test_each_variant_runs_on_both_problems(make, car_data):
+    pend = random_trajectories(InvertedPendulum(), 30, 3000, rng=np.random.default_rng(0))
+    for T in (car_data, pend):
+        fq = make().fit(T)
+        q = fq.q_values(T.states[:50])
+        assert q.shape == (50, 3) and np.isfinite(q).all() and np.abs(q).max() > 0
+
+
+def test_compiled_online_pass_equals_the_python_loop(car_data):
+    class SlowLWPR(LWPR):  # a subclass takes the generic per-sample path
+        pass
+
+    T = car_data[:1500]
+    fast = OnlineFittedQ(LWPRRegressor(d=5.0), max_iterations=2).fit(T)
+    slow = OnlineFittedQ(lambda n: SlowLWPR(n, 1, init_D=5.0, w_gen=0.2, update_D=False), max_iterations=2).fit(T)
+    np.testing.assert_allclose(fast.q_values(T.states), slow.q_values(T.states), rtol=1e-9, atol=1e-12)
+    assert [m.n_rfs for m in fast.models_] == [m.n_rfs for m in slow.models_]
+
+
+def test_parameters_are_checked(chain):
+    T = chain.all_transitions()
+    for bad in ({"gamma": 1.0}, {"max_iterations": 0}, {"tol": -1.0}):
+        with pytest.raises(ValueError, match=list(bad)[0]):
+            FittedQ(Tabular(), **bad).fit(T)
+    with pytest.raises(ValueError, match="Transitions"):
+        FittedQ().fit(np.zeros((3, 3)))
