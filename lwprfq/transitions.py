@@ -212,7 +212,10 @@ def random_trajectories(env, n_trajectories: int, max_steps: int, start_sampler=
     start_sampler : callable (n, rng) -> states, optional
         Defaults to ``env.sample_starts``.
     rng : Generator, seed or None
+        An integer seed is recorded in the metadata; a Generator's origin is
+        the caller's to record (the experiments record their SeedSequence).
     """
+    seed = rng if isinstance(rng, (int, np.integer)) else None
     rng = as_generator(rng)
     if n_trajectories < 1 or max_steps < 1:
         raise ValueError("n_trajectories and max_steps must be at least 1")
@@ -232,7 +235,9 @@ def random_trajectories(env, n_trajectories: int, max_steps: int, start_sampler=
     time = np.concatenate([c[1] for c in chunks])
     order = np.lexsort((time, traj))
     fields = [np.concatenate([c[i] for c in chunks])[order] for i in range(2, 7)]
-    meta = {"environment": repr(env), "n_trajectories": n_trajectories, "max_steps": max_steps}
+    meta = {"environment": repr(env), "n_trajectories": n_trajectories, "max_steps": max_steps, "policy": "uniform random"}
+    if seed is not None:
+        meta["seed"] = int(seed)
     return Transitions(*fields, n_actions=env.n_actions, metadata=meta)
 
 

@@ -52,7 +52,8 @@ def test_malformed_data_is_rejected_with_the_field_and_row(change, message):
 
 
 def test_npz_round_trip_is_exact(tmp_path):
-    T = random_trajectories(MountainCar(), 5, 50, rng=np.random.default_rng(0))
+    T = random_trajectories(MountainCar(), 5, 50, rng=42)
+    assert T.metadata["seed"] == 42
     path = T.save(tmp_path / "car")
     assert path.suffix == ".npz" and path.with_suffix(".json").exists()
     meta = json.loads(path.with_suffix(".json").read_text())
