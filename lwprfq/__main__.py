@@ -1,17 +1,31 @@
-"""Command line: ``python -m lwprfq bench``."""
+"""Command line of lwprfq.
+
+``python -m lwprfq bench``       LWPR and Fitted-Q benchmarks
+``python -m lwprfq reproduce``   recompute the experiments' records, then the figures
+``python -m lwprfq figures``     rewrite paper_figures/ from the records (seconds)
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m lwprfq", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m lwprfq", description="Fitted-Q iteration with LWPR")
     sub = parser.add_subparsers(dest="command", required=True)
-    bench = sub.add_parser("bench", help="LWPR accuracy and throughput benchmarks")
+    bench = sub.add_parser("bench", help="LWPR accuracy and throughput, Fitted-Q timings")
     bench.add_argument("tasks", nargs="*", help="LWPR tasks, or fitted_q (default: all)")
     bench.add_argument("--seeds", type=int, default=5, help="number of seeds (default 5)")
+    for name, text in (("reproduce", "run the experiments (resuming), then write the figures"),
+                       ("figures", "write tables and figures from the records")):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("--results", default=None, help="records folder (default data/results)")
+        p.add_argument("--out", default="paper_figures", help="output folder (default paper_figures)")
+        if name == "reproduce":
+            p.add_argument("experiments", nargs="*", help="experiments to run (default: all)")
+            p.add_argument("--n-jobs", type=int, default=2, help="joblib workers (default 2)")
     args = parser.parse_args(argv)
     if args.command == "bench":
         from . import bench as b
@@ -21,6 +35,22 @@ def main(argv=None) -> int:
             print(b.format_results(b.run(lwpr_tasks, range(args.seeds))))
         if "fitted_q" in args.tasks or not args.tasks:
             print(b.format_fitted_q(b.fitted_q_benchmark()))
+        return 0
+    if args.command == "reproduce":
+        from .experiments import EXPERIMENTS
+
+        names = args.experiments or list(EXPERIMENTS)
+        unknown = set(names) - set(EXPERIMENTS)
+        if unknown:
+            parser.error(f"unknown experiment(s) {sorted(unknown)}; choose from {sorted(EXPERIMENTS)}")
+        for name in names:
+            t0 = time.perf_counter()
+            EXPERIMENTS[name](n_jobs=args.n_jobs, results_dir=args.results)
+            print(f"{name}: done in {time.perf_counter() - t0:.0f} s", flush=True)
+    from .report import write_all
+
+    written = write_all(args.results, args.out)
+    print(f"wrote {len(written)} files to {args.out}/")
     return 0
 
 

@@ -1,0 +1,165 @@
+"""The experiments of the paper, one function per row of the protocol's table.
+
+Each ``run_*`` function is one run: it takes a setting and a generator and
+returns a JSON-serialisable result.  Each experiment function takes its grid
+(the protocol's by default), the number of runs, ``n_jobs`` and a results
+folder, and returns the records (see :mod:`lwprfq.experiments.runner`).
+The constants below are the protocol's settings; those marked [choice] are
+not fixed by the paper.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..envs import InvertedPendulum, MountainCar, pendulum_with_noise
+from ..evaluation import average_length, bellman_residual, steps_to_goal
+from ..fitted_q import FittedQ, OnlineFittedQ
+from ..regressors import LWPRRegressor
+from ..transitions import random_trajectories
+from .runner import run_tasks
+
+GAMMA = 0.95  # [ref] both problems
+
+# --- Table I: the inverted pendulum --------------------------------------
+TABLE1_SIZES = (50, 100, 200)  # [paper] random trajectories
+TABLE1_VARIANTS = ("constant_D", "learning_D", "online")  # [paper]
+TABLE1_RUNS = 10  # [paper]
+TABLE1_MAX_ITERATIONS = 200  # [paper]
+TABLE1_MAX_STEPS = 3000  # [paper] trajectory length and balance goal
+TABLE1_EVAL_STARTS = 100  # [choice]
+TABLE1_D = 5.0  # [choice] the D of the paper's Table II
+TABLE1_PENALTY = 1e-4  # [choice]
+
+# --- Figures 1 to 4: mountain car ------------------------------------------
+MC_SIZES = (10, 20, 50, 100, 200, 500)  # [choice]
+MC_D = (1.0, 5.0, 25.0)  # [choice]
+MC_PENALTIES = (1e-6, 1e-4, 1e-2)  # [choice] learning D, from d = MC_LEARNING_D
+MC_LEARNING_D = 25.0  # [choice]
+MC_RUNS_CONSTANT = 8  # [paper]
+MC_RUNS_LEARNING = 2  # [paper]
+MC_MAX_ITERATIONS = 150  # [choice]
+MC_TRAIN_STEPS = 200  # [paper]
+MC_EVAL_STEPS = 2000  # [paper]
+MC_EVAL_STARTS = 500  # [paper]
+MC_BR_PAIRS = 1000  # [choice]
+MC_BR_TRAJECTORIES = 10  # [choice] the independent set the BR states come from
+
+# --- Table II: the pendulum with noise problems ----------------------------
+TABLE2_NOISE = (1, 2, 3, 4)  # [paper] 3 and 4; 1 and 2 added by the protocol
+TABLE2_TRAJECTORIES = 5000  # [paper]
+TABLE2_ITERATIONS = 300  # [paper]
+TABLE2_D = 5.0  # [paper]
+TABLE2_EVAL_STARTS = 500  # [paper]
+TABLE2_RUNS = 4  # [paper]
+
+
+def make_learner(variant: str, d: float, penalty: float, max_iterations: int):
+    """The paper's three variants (section V) on LWPR with D = d I."""
+    if variant == "constant_D":
+        return FittedQ(LWPRRegressor(d=d), gamma=GAMMA, max_iterations=max_iterations)
+    if variant == "learning_D":
+        return FittedQ(LWPRRegressor(d=d, update_D=True, penalty=penalty), gamma=GAMMA, max_iterations=max_iterations)
+    if variant == "online":
+        return OnlineFittedQ(LWPRRegressor(d=d), gamma=GAMMA, max_iterations=max_iterations)
+    raise ValueError(f"unknown variant {variant!r}; choose from {TABLE1_VARIANTS}")
+
+
+def _n_rfs(learner) -> list[int]:
+    return [int(x) for x in learner.history_[-1].n_rfs]
+
+
+# ----------------------------------------------------------------------------
+# Table I
+
+
+def run_table1(setting: dict, rng: np.random.Generator) -> dict:
+    """One Table I run: does a greedy policy balance 3000 steps within 200 iterations?"""
+    env = InvertedPendulum()
+    data = random_trajectories(env, setting["n_trajectories"], TABLE1_MAX_STEPS, rng=rng)
+    starts = env.sample_starts(TABLE1_EVAL_STARTS, rng)
+    eval_seed = int(rng.integers(2**63))
+    learner = make_learner(setting["variant"], setting.get("d", TABLE1_D), setting.get("penalty", TABLE1_PENALTY), TABLE1_MAX_ITERATIONS)
+
+    def check(iteration, q):
+        res = average_length(env, q.greedy_action, starts, TABLE1_MAX_STEPS, stop_at_first_fall=True,
+                             rng=np.random.default_rng([eval_seed, iteration]))
+        return {"length_bound": res.mean_length, "stop": res.all_survived}
+
+    learner.fit(data, callback=check)
+    success = learner.stopped_by_ == "callback"
+    return {
+        "success": success,
+        "iterations": learner.n_iterations_,
+        "n_transitions": len(data),
+        "n_rfs": _n_rfs(learner),
+        "length_bound": [h.measured["length_bound"] for h in learner.history_],
+    }
+
+
+def table1(variants=TABLE1_VARIANTS, sizes=TABLE1_SIZES, n_runs=TABLE1_RUNS, n_jobs=2, results_dir=None, progress=None):
+    settings = [{"variant": v, "n_trajectories": n} for v in variants for n in sizes]
+    return run_tasks("table1", run_table1, settings, n_runs, results_dir, n_jobs, progress)
+
+
+# ----------------------------------------------------------------------------
+# Figures 1 to 4
+
+
+def run_mountain_car(setting: dict, rng: np.random.Generator) -> dict:
+    """One mountain-car run: E[n], success and the Bellman residual of the result."""
+    env = MountainCar()
+    data = random_trajectories(env, setting["n_trajectories"], MC_TRAIN_STEPS, rng=rng)
+    starts = env.sample_starts(MC_EVAL_STARTS, rng)
+    # Bellman-residual pairs: states of an independent training set, uniform actions
+    other = random_trajectories(env, MC_BR_TRAJECTORIES, MC_TRAIN_STEPS, rng=rng)
+    br_states = other.states[rng.choice(len(other), MC_BR_PAIRS, replace=len(other) < MC_BR_PAIRS)]
+    br_actions = rng.integers(0, env.n_actions, MC_BR_PAIRS)
+    variant = "learning_D" if "penalty" in setting else "constant_D"
+    learner = make_learner(variant, setting.get("d", MC_LEARNING_D), setting.get("penalty", 0.0), MC_MAX_ITERATIONS)
+    learner.fit(data)
+    res = steps_to_goal(env, learner.greedy_action, starts, MC_EVAL_STEPS)
+    zero = lambda s: np.zeros((len(s), env.n_actions))  # noqa: E731
+    return {
+        "E[n]": res.mean_steps,
+        "success": res.success_fraction,
+        "bellman_residual": bellman_residual(env, learner, br_states, br_actions, GAMMA),
+        "bellman_residual_zero_q": bellman_residual(env, zero, br_states, br_actions, GAMMA),
+        "n_transitions": len(data),
+        "iterations": learner.n_iterations_,
+        "n_rfs": _n_rfs(learner),
+    }
+
+
+def mountain_car(d_values=MC_D, penalties=MC_PENALTIES, sizes=MC_SIZES, n_runs_constant=MC_RUNS_CONSTANT,
+                 n_runs_learning=MC_RUNS_LEARNING, n_jobs=2, results_dir=None, progress=None):
+    """Figures 1 and 3 (constant D, a curve per d) and 2 and 4 (learning D, a curve per P)."""
+    constant = [{"d": d, "n_trajectories": n} for d in d_values for n in sizes]
+    learning = [{"penalty": p, "n_trajectories": n} for p in penalties for n in sizes]
+    records = run_tasks("mountain_car_constant_D", run_mountain_car, constant, n_runs_constant, results_dir, n_jobs, progress)
+    records += run_tasks("mountain_car_learning_D", run_mountain_car, learning, n_runs_learning, results_dir, n_jobs, progress)
+    return records
+
+
+# ----------------------------------------------------------------------------
+# Table II
+
+
+def run_table2(setting: dict, rng: np.random.Generator) -> dict:
+    """One Table II run: average balance time after 300 constant-D iterations."""
+    env = pendulum_with_noise(setting["n_noise"])
+    data = random_trajectories(env, TABLE2_TRAJECTORIES, TABLE1_MAX_STEPS, rng=rng)
+    starts = env.sample_starts(TABLE2_EVAL_STARTS, rng)
+    learner = make_learner("constant_D", TABLE2_D, 0.0, TABLE2_ITERATIONS).fit(data)
+    res = average_length(env, learner.greedy_action, starts, TABLE1_MAX_STEPS, rng=rng)
+    return {
+        "average_length": res.mean_length,
+        "n_transitions": len(data),
+        "iterations": learner.n_iterations_,
+        "n_rfs": _n_rfs(learner),
+    }
+
+
+def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS, n_jobs=2, results_dir=None, progress=None):
+    settings = [{"n_noise": k} for k in noise]
+    return run_tasks("table2", run_table2, settings, n_runs, results_dir, n_jobs, progress)

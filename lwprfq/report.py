@@ -1,0 +1,287 @@
+"""Tables and figures of the paper, from the experiments' records.
+
+Nothing here computes an experiment: everything reads the records under the
+results folder (see :mod:`lwprfq.experiments.runner`), so regenerating
+``paper_figures/`` takes seconds.  One matplotlib style for every figure is
+set by :func:`style`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from .experiments.runner import default_results_dir
+
+#: The paper's published numbers, for the columns beside ours.
+PAPER_TABLE1 = {
+    "constant_D": {50: 0, 100: 0, 200: 6},
+    "learning_D": {50: 0, 100: 2, 200: 5},
+    "online": {50: 2, 100: 5, 200: 9},
+}
+PAPER_TABLE2 = {3: 1791, 4: 1757}
+PAPER_FIGURES = {
+    "E[n]": "40 to 60 steps (constant D); unstable with learnt D",
+    "bellman_residual": "around 1e-6 (constant D); unstable with learnt D",
+}
+VARIANT_NAMES = {"constant_D": "LWPR + Fitted-Q, constant D", "learning_D": "LWPR + Fitted-Q, D learning", "online": "Online version"}
+
+STYLE = {
+    "figure.figsize": (6.0, 4.0),
+    "figure.dpi": 110,
+    "savefig.dpi": 150,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "font.size": 10,
+    "legend.frameon": False,
+    "lines.marker": "o",
+    "lines.markersize": 4,
+}
+
+
+def use_style() -> None:
+    """Switch matplotlib to the project's one style (notebooks call this first).
+
+    It updates the global parameters rather than using ``rc_context``, whose
+    exit also restores the backend and stops Jupyter showing later figures.
+    """
+    import matplotlib
+
+    matplotlib.rcParams.update(STYLE)
+
+
+def load_records(experiment: str, results_dir=None) -> list[dict]:
+    """Every record of an experiment found on disk (no computation)."""
+    root = Path(results_dir if results_dir is not None else default_results_dir()) / experiment
+    return [json.loads(p.read_text()) for p in sorted(root.glob("*/run_*.json"))]
+
+
+# ----------------------------------------------------------------------------
+# tables
+
+
+def table1_rows(records) -> list[dict]:
+    """Successes out of runs, per variant and training-set size, beside the paper's."""
+    groups = defaultdict(list)
+    for r in records:
+        groups[(r["setting"]["variant"], r["setting"]["n_trajectories"])].append(r["result"])
+    rows = []
+    for variant in PAPER_TABLE1:
+        for size in sorted({s for v, s in groups if v == variant}):
+            runs = groups[(variant, size)]
+            won = [x for x in runs if x["success"]]
+            rows.append({
+                "variant": variant,
+                "n_trajectories": size,
+                "successes": len(won),
+                "runs": len(runs),
+                "paper": PAPER_TABLE1[variant].get(size),
+                "median_iterations_to_success": float(np.median([x["iterations"] for x in won])) if won else None,
+                "mean_transitions": float(np.mean([x["n_transitions"] for x in runs])),
+            })
+    return rows
+
+
+def table2_rows(records) -> list[dict]:
+    groups = defaultdict(list)
+    for r in records:
+        groups[r["setting"]["n_noise"]].append(r["result"])
+    return [
+        {
+            "n_noise": k,
+            "average_length": float(np.mean([x["average_length"] for x in groups[k]])),
+            "sd": float(np.std([x["average_length"] for x in groups[k]])),
+            "runs": len(groups[k]),
+            "paper": PAPER_TABLE2.get(k),
+            "rfs_per_action": float(np.mean([np.mean(x["n_rfs"]) for x in groups[k]])),
+        }
+        for k in sorted(groups)
+    ]
+
+
+def mountain_car_rows(records, parameter: str) -> list[dict]:
+    """Mean and spread of E[n], success and Bellman residual per (parameter, size)."""
+    groups = defaultdict(list)
+    for r in records:
+        groups[(r["setting"][parameter], r["setting"]["n_trajectories"])].append(r["result"])
+    rows = []
+    for (value, size), runs in sorted(groups.items()):
+        en = np.array([x["E[n]"] for x in runs], dtype=float)
+        row = {parameter: value, "n_trajectories": size, "runs": len(runs)}
+        for name, arr in (
+            ("E[n]", en),
+            ("success", np.array([x["success"] for x in runs])),
+            ("bellman_residual", np.array([x["bellman_residual"] for x in runs])),
+            ("bellman_residual_zero_q", np.array([x["bellman_residual_zero_q"] for x in runs])),
+        ):
+            ok = arr[np.isfinite(arr)]
+            row[name] = float(ok.mean()) if ok.size else float("nan")
+            row[name + "_sd"] = float(ok.std()) if ok.size else float("nan")
+        rows.append(row)
+    return rows
+
+
+def markdown(rows: list[dict], columns: list[str] | None = None, digits: int = 3) -> str:
+    """A Markdown table of rows (dicts), numbers rounded to ``digits`` significant figures."""
+    if not rows:
+        return "(no records)"
+    columns = columns or list(rows[0])
+
+    def cell(v):
+        if v is None:
+            return "-"
+        if isinstance(v, float):
+            return f"{v:.{digits}g}"
+        return str(v)
+
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(cell(r.get(c)) for c in columns) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def csv_text(rows: list[dict]) -> str:
+    if not rows:
+        return ""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+# ----------------------------------------------------------------------------
+# figures
+
+
+def plot_mountain_car(rows: list[dict], parameter: str, criterion: str, ax=None, label=None):
+    """One of figures 1 to 4: a criterion against training-set size, a curve per parameter value."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots()
+    symbol = {"d": "d", "penalty": "P"}[parameter]
+    for value in sorted({r[parameter] for r in rows}):
+        sel = sorted((r for r in rows if r[parameter] == value), key=lambda r: r["n_trajectories"])
+        x = [r["n_trajectories"] for r in sel]
+        y = np.array([r[criterion] for r in sel])
+        sd = np.array([r[criterion + "_sd"] for r in sel])
+        ax.plot(x, y, label=f"{symbol} = {value:g}")
+        ax.fill_between(x, y - sd, y + sd, alpha=0.15)
+    if criterion == "bellman_residual":
+        zero = sorted({(r["n_trajectories"], r["bellman_residual_zero_q"]) for r in rows})
+        ax.plot([z[0] for z in zero], [z[1] for z in zero], color="grey", ls="--", marker="", label="Q = 0")
+        ax.set_yscale("log")
+    ax.set_xscale("log")
+    ax.set_xlabel("training-set size (random trajectories)")
+    ax.set_ylabel({"E[n]": "E[n] (steps to the goal)", "bellman_residual": "Bellman residual"}[criterion])
+    ax.set_title(label or "")
+    ax.legend()
+    return ax
+
+
+def rf_ellipse(center, D, w: float = 0.1, n: int = 100) -> np.ndarray:
+    """Points (n, 2) of the contour where a 2-D receptive field's activation is ``w``."""
+    radius = np.sqrt(-2.0 * np.log(w))
+    vals, vecs = np.linalg.eigh(np.asarray(D)[:2, :2])
+    t = np.linspace(0, 2 * np.pi, n)
+    circle = np.stack([np.cos(t), np.sin(t)])
+    return (vecs @ (circle * (radius / np.sqrt(vals))[:, None])).T + np.asarray(center)[:2]
+
+
+def plot_receptive_fields(model, ax=None, w: float = 0.1, output: int = 0, **line):
+    """Draw each receptive field of a 2-D LWPR model as its activation-``w`` ellipse."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots()
+    rfs = model.receptive_fields(output)
+    opts = {"color": "C3", "lw": 0.8, "marker": ""} | line
+    for c, D in zip(rfs.center, rfs.D):
+        pts = rf_ellipse(c, D, w)
+        ax.plot(pts[:, 0], pts[:, 1], **opts)
+    ax.plot(rfs.center[:, 0], rfs.center[:, 1], "+", color=opts["color"], ms=5, lw=0)
+    ax.set_aspect("equal")
+    return ax
+
+
+def rf_ellipse(center, D, w: float = 0.1, n: int = 100) -> np.ndarray:
+    """Points (n, 2) of the contour where a 2-D receptive field's activation is ``w``."""
+    radius = np.sqrt(-2.0 * np.log(w))
+    vals, vecs = np.linalg.eigh(np.asarray(D)[:2, :2])
+    t = np.linspace(0, 2 * np.pi, n)
+    circle = np.stack([np.cos(t), np.sin(t)])
+    return (vecs @ (circle * (radius / np.sqrt(vals))[:, None])).T + np.asarray(center)[:2]
+
+
+def plot_receptive_fields(model, ax=None, w: float = 0.1, output: int = 0, **line):
+    """Draw each receptive field of a 2-D LWPR model as its activation-``w`` ellipse."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots()
+    rfs = model.receptive_fields(output)
+    opts = {"color": "C3", "lw": 0.8, "marker": ""} | line
+    for c, D in zip(rfs.center, rfs.D):
+        pts = rf_ellipse(c, D, w)
+        ax.plot(pts[:, 0], pts[:, 1], **opts)
+    ax.plot(rfs.center[:, 0], rfs.center[:, 1], "+", color=opts["color"], ms=5, lw=0)
+    ax.set_aspect("equal")
+    return ax
+
+
+FIGURES = {
+    "figure1": ("mountain_car_constant_D", "d", "E[n]", "Fig. 1 - constant D: E[n]"),
+    "figure2": ("mountain_car_learning_D", "penalty", "E[n]", "Fig. 2 - learning D: E[n]"),
+    "figure3": ("mountain_car_constant_D", "d", "bellman_residual", "Fig. 3 - constant D: Bellman residual"),
+    "figure4": ("mountain_car_learning_D", "penalty", "bellman_residual", "Fig. 4 - learning D: Bellman residual"),
+}
+
+
+def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
+    """Rewrite every table (Markdown, CSV) and figure (PNG, PDF) from the records."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    use_style()
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def save_table(name, rows):
+        for suffix, text in ((".md", markdown(rows) + "\n"), (".csv", csv_text(rows))):
+            path = out / f"{name}{suffix}"
+            path.write_text(text)
+            written.append(path)
+
+    t1 = load_records("table1", results_dir)
+    if t1:
+        save_table("table1", table1_rows(t1))
+    t2 = load_records("table2", results_dir)
+    if t2:
+        save_table("table2", table2_rows(t2))
+    for name, (experiment, parameter, criterion, title) in FIGURES.items():
+        records = load_records(experiment, results_dir)
+        if not records:
+            continue
+        rows = mountain_car_rows(records, parameter)
+        if criterion == "E[n]":
+            save_table(experiment, rows)
+        fig, ax = plt.subplots()
+        plot_mountain_car(rows, parameter, criterion, ax, title)
+        fig.tight_layout()
+        for suffix in (".png", ".pdf"):
+            path = out / f"{name}{suffix}"
+            fig.savefig(path, metadata={"CreationDate": None} if suffix == ".pdf" else None)
+            written.append(path)
+        plt.close(fig)
+    return written

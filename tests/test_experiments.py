@@ -1,0 +1,74 @@
+"""The experiment runner: seeding, atomic records, resumption, worker independence."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from lwprfq.experiments import paper, runner
+
+
+def toy_run(setting, rng):
+    return {"draw": float(rng.standard_normal()), "x": setting["x"]}
+
+
+def flaky_run(setting, rng):
+    if setting["x"] == 2:
+        raise RuntimeError("interrupted")
+    return toy_run(setting, rng)
+
+
+SETTINGS = [{"x": 1}, {"x": 2}, {"x": 3}]
+
+
+def test_seeds_depend_on_experiment_setting_and_run_only():
+    a = runner.seed_sequence("exp", {"x": 1, "y": 2.0}, 0)
+    b = runner.seed_sequence("exp", {"y": 2.0, "x": 1}, 0)
+    assert a.generate_state(4).tolist() == b.generate_state(4).tolist()
+    others = [runner.seed_sequence("exp", {"x": 1, "y": 2.0}, 1), runner.seed_sequence("exp2", {"x": 1, "y": 2.0}, 0),
+              runner.seed_sequence("exp", {"x": 2, "y": 2.0}, 0)]
+    assert all(o.generate_state(4).tolist() != a.generate_state(4).tolist() for o in others)
+
+
+def test_records_do_not_depend_on_the_number_of_workers(tmp_path):
+    one = runner.run_tasks("toy", toy_run, SETTINGS, 3, tmp_path / "one", n_jobs=1, progress=False)
+    two = runner.run_tasks("toy", toy_run, SETTINGS, 3, tmp_path / "two", n_jobs=2, progress=False)
+    assert [r["result"] for r in one] == [r["result"] for r in two]
+    assert [r["seed"] for r in one] == [r["seed"] for r in two]
+    assert len({r["result"]["draw"] for r in one}) == 9
+
+
+def test_an_interrupted_experiment_resumes(tmp_path):
+    with pytest.raises(RuntimeError, match="interrupted"):
+        runner.run_tasks("toy", flaky_run, SETTINGS, 2, tmp_path, n_jobs=1, progress=False)
+    done = sorted(p.parent.name + "/" + p.name for p in tmp_path.rglob("*.json"))
+    assert "x=1/run_000.json" in done and not any(d.startswith("x=2") for d in done)
+    assert not list(tmp_path.rglob("*.tmp"))
+    stamp = (tmp_path / "toy" / "x=1" / "run_000.json").stat().st_mtime_ns
+    records = runner.run_tasks("toy", toy_run, SETTINGS, 2, tmp_path, n_jobs=1, progress=False)
+    assert len(records) == 6
+    assert (tmp_path / "toy" / "x=1" / "run_000.json").stat().st_mtime_ns == stamp  # not recomputed
+    fresh = runner.run_tasks("toy", toy_run, SETTINGS, 2, tmp_path / "fresh", n_jobs=1, progress=False)
+    assert [r["result"] for r in records] == [r["result"] for r in fresh]
+
+
+def test_records_are_json_with_their_provenance(tmp_path):
+    runner.run_tasks("toy", toy_run, SETTINGS[:1], 1, tmp_path, progress=False)
+    rec = json.loads((tmp_path / "toy" / "x=1" / "run_000.json").read_text())
+    assert rec["experiment"] == "toy" and rec["setting"] == {"x": 1} and rec["run"] == 0
+    assert rec["seed"]["entropy"] == runner.ENTROPY and len(rec["seed"]["spawn_key"]) == 3
+    assert rec["meta"]["seconds"] >= 0
+
+
+def test_table1_run_is_reproducible():
+    setting = {"variant": "constant_D", "n_trajectories": 20}
+    a = paper.run_table1(setting, np.random.default_rng(runner.seed_sequence("table1", setting, 0)))
+    b = paper.run_table1(setting, np.random.default_rng(runner.seed_sequence("table1", setting, 0)))
+    assert a == b and a["n_transitions"] > 100 and len(a["length_bound"]) == a["iterations"]
+
+
+def test_mountain_car_run_reports_the_criteria():
+    res = paper.run_mountain_car({"d": 25.0, "n_trajectories": 10}, np.random.default_rng(0))
+    assert 0.0 <= res["success"] <= 1.0 and res["bellman_residual"] >= 0 and res["iterations"] == paper.MC_MAX_ITERATIONS

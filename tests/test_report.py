@@ -1,0 +1,49 @@
+"""Tables and figures are rebuilt from records alone."""
+
+from __future__ import annotations
+
+import json
+
+from lwprfq import report
+from lwprfq.__main__ import main
+
+
+def write(root, experiment, setting, run, result):
+    key = "_".join(f"{k}={v}" for k, v in sorted(setting.items()))
+    path = root / experiment / key / f"run_{run:03d}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"experiment": experiment, "setting": setting, "run": run, "result": result}))
+
+
+def fake_records(root):
+    for v in ("constant_D", "online"):
+        for n in (50, 200):
+            for r in range(3):
+                write(root, "table1", {"variant": v, "n_trajectories": n}, r,
+                      {"success": r < 2, "iterations": 4 + r, "n_transitions": 9 * n})
+    for d in (1.0, 5.0):
+        for n in (10, 100):
+            for r in range(2):
+                write(root, "mountain_car_constant_D", {"d": d, "n_trajectories": n}, r,
+                      {"E[n]": 50.0 + r, "success": 0.9, "bellman_residual": 1e-4, "bellman_residual_zero_q": 1e-2})
+
+
+def test_tables_summarise_the_records(tmp_path):
+    fake_records(tmp_path)
+    rows = report.table1_rows(report.load_records("table1", tmp_path))
+    assert [(r["variant"], r["n_trajectories"], r["successes"], r["runs"], r["paper"]) for r in rows] == [
+        ("constant_D", 50, 2, 3, 0), ("constant_D", 200, 2, 3, 6), ("online", 50, 2, 3, 2), ("online", 200, 2, 3, 9)]
+    mc = report.mountain_car_rows(report.load_records("mountain_car_constant_D", tmp_path), "d")
+    assert mc[0]["E[n]"] == 50.5 and mc[0]["E[n]_sd"] == 0.5 and len(mc) == 4
+    text = report.markdown(rows)
+    assert text.splitlines()[0].startswith("| variant | n_trajectories") and "| online | 200 | 2 | 3 | 9 |" in text
+
+
+def test_figures_command_writes_every_available_output(tmp_path):
+    fake_records(tmp_path / "results")
+    out = tmp_path / "figs"
+    assert main(["figures", "--results", str(tmp_path / "results"), "--out", str(out)]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["figure1.pdf", "figure1.png", "figure3.pdf", "figure3.png",
+                     "mountain_car_constant_D.csv", "mountain_car_constant_D.md", "table1.csv", "table1.md"]
+    assert (out / "table1.csv").read_text().startswith("variant,n_trajectories,successes")
