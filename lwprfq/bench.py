@@ -132,10 +132,11 @@ def fitted_q_benchmark(seed: int = 0, n_transitions: int = 20_000, d: float = 5.
     """Time Fitted-Q on mountain car: one iteration, and a greedy evaluation.
 
     ``n_transitions`` random transitions (trajectories of at most 200 steps);
-    constant D = d I.  Reports the median iteration time over iterations
-    2..11 (the first includes one-off work), the share of it spent in the
-    regressors' ``fit``, and the time to evaluate the greedy policy after 150
-    iterations from 500 starts for up to 2000 steps.
+    constant D = d I.  Reports the median time of iterations 2..11 with the
+    receptive-field structure cached (the default) and with fresh models fitted
+    every iteration, the one-off cost of the cached structure (in iteration 1),
+    and the time to evaluate the greedy policy after 150 iterations from 500
+    starts for up to 2000 steps.
     """
     from .envs import MountainCar
     from .evaluation import steps_to_goal
@@ -146,26 +147,13 @@ def fitted_q_benchmark(seed: int = 0, n_transitions: int = 20_000, d: float = 5.
     env = MountainCar()
     rng = np.random.default_rng(seed)
     T = random_trajectories(env, int(n_transitions / 150) + 10, 200, rng=rng)[:n_transitions]
-    fit_time = []
-
-    class Timed(LWPRRegressor):
-        def __call__(self, n_in):
-            model = super().__call__(n_in)
-            fit = model.fit
-
-            def timed_fit(X, y, **kw):
-                t0 = time.perf_counter()
-                out = fit(X, y, **kw)
-                fit_time.append(time.perf_counter() - t0)
-                return out
-
-            model.fit = timed_fit
-            return model
-
     FittedQ(LWPRRegressor(d=d), max_iterations=1).fit(T[:100])  # load the kernels
-    fq = FittedQ(Timed(d=d), max_iterations=11).fit(T)
-    per_iter = np.array([h.seconds for h in fq.history_[1:]])
-    fits = np.array(fit_time).reshape(11, -1).sum(axis=1)[1:]
+    FittedQ(LWPRRegressor(d=d), max_iterations=1, cache_structure=False).fit(T[:100])
+    times = {}
+    for cached in (True, False):
+        fq = FittedQ(LWPRRegressor(d=d), max_iterations=11, cache_structure=cached).fit(T)
+        secs = np.array([h.seconds for h in fq.history_])
+        times[cached] = (float(np.median(secs[1:])), float(secs[0] - np.median(secs[1:])))
     fq = FittedQ(LWPRRegressor(d=d), max_iterations=150).fit(T)
     starts = env.sample_starts(500, rng)
     t0 = time.perf_counter()
@@ -173,8 +161,9 @@ def fitted_q_benchmark(seed: int = 0, n_transitions: int = 20_000, d: float = 5.
     t_eval = time.perf_counter() - t0
     return {
         "n_transitions": len(T),
-        "iteration_ms": 1e3 * float(np.median(per_iter)),
-        "fit_share": float(np.median(fits / per_iter)),
+        "iteration_ms": 1e3 * times[True][0],
+        "structure_ms": 1e3 * times[True][1],
+        "fresh_iteration_ms": 1e3 * times[False][0],
         "eval_s": t_eval,
         "E[n]": res.mean_steps,
         "success": res.success_fraction,
@@ -186,7 +175,8 @@ def format_fitted_q(result: dict) -> str:
     r = result
     return (
         f"Fitted-Q, mountain car, {r['n_transitions']} transitions, constant D: "
-        f"{r['iteration_ms']:.1f} ms per iteration ({100 * r['fit_share']:.0f}% in the regressors' fit); "
+        f"{r['iteration_ms']:.1f} ms per iteration with the structure cached "
+        f"(+{r['structure_ms']:.0f} ms once), {r['fresh_iteration_ms']:.1f} ms fitting fresh models; "
         f"greedy evaluation of 500 starts x 2000 steps after 150 iterations: {r['eval_s']:.2f} s "
         f"(E[n] = {r['E[n]']:.1f}, success {100 * r['success']:.0f}%, RFs per action {r['n_rfs']})"
     )

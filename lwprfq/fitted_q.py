@@ -33,12 +33,13 @@ class Iteration:
 class _QBase:
     """Shared parts: parameters, normalisation, Q evaluation, stopping."""
 
-    def __init__(self, regressor=None, *, gamma=0.95, max_iterations=200, tol=None, normalize=True):
+    def __init__(self, regressor=None, *, gamma=0.95, max_iterations=200, tol=None, normalize=True, cache_structure=True):
         self.regressor = regressor
         self.gamma = gamma
         self.max_iterations = max_iterations
         self.tol = tol
         self.normalize = normalize
+        self.cache_structure = cache_structure
 
     def _check(self, transitions) -> Transitions:
         if not isinstance(transitions, Transitions):
@@ -140,6 +141,11 @@ class FittedQ(_QBase):
         Sup-norm threshold of the change in Q; None disables it.
     normalize : bool
         Standardise inputs with the training states' mean and deviation.
+    cache_structure : bool
+        With constant-D LWPR (the paper's first variant) the receptive
+        fields are the same at every iteration; learn them once and replay
+        only the local regressions.  The models are identical bit for bit
+        to those fitted afresh, and an iteration is several times faster.
 
     Attributes
     ----------
@@ -174,16 +180,46 @@ class FittedQ(_QBase):
         self.models_ = [None] * T.n_actions
         self.history_ = []
         self.stopped_by_ = None
+        t_setup = time.perf_counter()
+        fit_predict = self._structure_cache(factory, S, rows, distinct, T.state_dim)
         for it in range(1, self.max_iterations + 1):
-            t0 = time.perf_counter()
+            t0 = t_setup if it == 1 else time.perf_counter()  # the first iteration pays for the structure
             targets = T.rewards + bootstrap * q[at_next].max(axis=1)
-            self.models_ = [factory(T.state_dim).fit(S[r], targets[r]) if r.size else None for r in rows]
-            q_new = self._q_normalised(distinct)
+            if fit_predict is not None:
+                self.models_, q_new = fit_predict(targets)
+            else:
+                self.models_ = [factory(T.state_dim).fit(S[r], targets[r]) if r.size else None for r in rows]
+                q_new = self._q_normalised(distinct)
             delta = np.abs(q_new[at_s, T.actions] - q[at_s, T.actions]).max()
             q = q_new
             if self._after_iteration(it, delta, time.perf_counter() - t0, callback):
                 break
         return self
+
+
+    def _structure_cache(self, factory, S, rows, distinct, n_in):
+        """With constant-D LWPR, fit and predict by replaying a fixed structure.
+
+        Returns ``targets -> (models, Q on distinct states)``, or None when
+        the regressor does not qualify.  Results are identical to fitting
+        fresh models (see :mod:`lwprfq._constant_d`).
+        """
+        from . import _constant_d
+
+        if not self.cache_structure or not _constant_d.applies(factory(n_in)):
+            return None
+        plans = [_constant_d.ConstantDPlan(factory, S[r]) if r.size else None for r in rows]
+        caches = [p.prediction_cache(distinct) if p is not None else None for p in plans]
+
+        def fit_predict(targets):
+            models = [p.fit(targets[r]) if p is not None else None for p, r in zip(plans, rows)]
+            q = np.zeros((distinct.shape[0], len(rows)))
+            for a, (m, c) in enumerate(zip(models, caches)):
+                if m is not None:
+                    q[:, a] = c.predict(m)
+            return models, q
+
+        return fit_predict
 
 
 class OnlineFittedQ(_QBase):

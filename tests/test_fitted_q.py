@@ -124,3 +124,32 @@ def test_parameters_are_checked(chain):
             FittedQ(Tabular(), **bad).fit(T)
     with pytest.raises(ValueError, match="Transitions"):
         FittedQ().fit(np.zeros((3, 3)))
+
+
+@pytest.mark.parametrize("make_data", [
+    lambda: random_trajectories(MountainCar(), 20, 200, rng=np.random.default_rng(3)),
+    lambda: random_trajectories(__import__("lwprfq").pendulum_with_noise(2), 300, 3000, rng=np.random.default_rng(3)),
+])
+def test_cached_structure_gives_identical_fitted_q(make_data):
+    T = make_data()
+    fast = FittedQ(LWPRRegressor(d=5.0), max_iterations=6).fit(T)
+    slow = FittedQ(LWPRRegressor(d=5.0), max_iterations=6, cache_structure=False).fit(T)
+    assert all(a == b for a, b in zip(fast.models_, slow.models_))
+    assert [h.delta for h in fast.history_] == [h.delta for h in slow.history_]
+    assert np.array_equal(fast.q_values(T.next_states), slow.q_values(T.next_states))
+
+
+def test_cached_structure_handles_templates_and_pruning():
+    from lwprfq._constant_d import ConstantDPlan
+
+    rng = np.random.default_rng(4)
+    X = rng.standard_normal((2000, 3))
+    y = np.sin(X[:, 0]) + 0.1 * rng.standard_normal(2000)
+    factory = LWPRRegressor(d=2.0, w_gen=0.4, options={"w_prune": 0.5})
+    plan = ConstantDPlan(factory, X)
+    for target in (y, -2.0 * y + X[:, 1]):
+        model, fresh = plan.fit(target), factory(3).fit(X, target)
+        assert model == fresh and model.n_pruned > 0 and (plan.template >= 0).any()
+        assert np.array_equal(plan.prediction_cache(X[:300]).predict(model), fresh.predict(X[:300]))
+    with pytest.raises(ValueError, match="update_D=False"):
+        ConstantDPlan(LWPRRegressor(update_D=True), X)

@@ -721,6 +721,15 @@ def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_c
             slope[t, i] = slopes_all[k, i]
             for j in range(n_in):
                 metric[t, i, j] = mat[k, D, i, j]
+    # with a diagonal metric the distances to all fields are computed dimension
+    # by dimension over fields stored field-contiguous, a loop the compiler
+    # vectorises; each distance still sums its terms in the order of i
+    centre_t = np.ascontiguousarray(centre.T)
+    diag_t = np.empty((n_in, K))
+    for i in range(n_in):
+        for t in range(K):
+            diag_t[i, t] = metric[t, i, i]
+    qs = np.empty(K)
     dx = np.empty(n_in)
     s = np.empty(n_in)
     xu = np.empty(n_in)
@@ -730,13 +739,20 @@ def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_c
         sum_wy = 0.0
         sum_wyy = 0.0
         sum_conf = 0.0
+        if diag_only:
+            qs[:] = 0.0
+            for i in range(n_in):
+                xi = x[i]
+                ci = centre_t[i]
+                di = diag_t[i]
+                for t in range(K):
+                    d = xi - ci[t]
+                    qs[t] += di[t] * d * d
         for t in range(K):
-            q = 0.0
             if diag_only:
-                for i in range(n_in):
-                    d = x[i] - centre[t, i]
-                    q += metric[t, i, i] * d * d
+                q = qs[t]
             else:
+                q = 0.0
                 for i in range(n_in):
                     row_sum = 0.0
                     for j in range(n_in):

@@ -1,0 +1,349 @@
+"""Fitted-Q with a constant metric: the structure is learnt once, then replayed.
+
+With ``update_D`` off and the samples presented in the same order, LWPR
+creates, prunes and activates the same receptive fields at every Fitted-Q
+iteration: none of these depends on the targets (section IV of the paper:
+"the set of receptive fields ... does not change over iterations").  Only the
+local regressions do.  :class:`ConstantDPlan` therefore records once, in a
+pass over the inputs, when each field is born (and from which template),
+when it is pruned, and which samples update it with which activation.  Each
+iteration then replays the regressions field by field: every field's state
+stays in cache while it runs through its own samples, instead of thousands
+of fields being visited for every sample.
+
+The replay performs, for every field, the same floating-point operations in
+the same order as :meth:`LWPR.fit`; the resulting models, and the
+predictions from the cached activations, are identical bit for bit (tested).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .lwpr import LWPR
+from .lwpr import _kernels as K
+from .lwpr import _layout as L
+
+
+class ConstantDPlan:
+    """The receptive-field structure of ``factory(n_in).fit(X, y)``, for any y.
+
+    Parameters
+    ----------
+    factory : callable n_in -> LWPR
+        Must build single-output LWPR models with ``update_D=False`` and
+        unit normalisation.
+    X : array (n, n_in)
+        The inputs, in the order they will be presented.
+    """
+
+    def __init__(self, factory, X: np.ndarray):
+        self.factory = factory
+        self.X = np.ascontiguousarray(X, dtype=np.float64)
+        model = factory(self.X.shape[1])
+        if not applies(model):
+            raise ValueError("ConstantDPlan needs single-output LWPR models with update_D=False and unit normalisation")
+        checked = model._check_params(self.X.shape[1], 1)
+        self.par, self.init = checked["par"], checked["init"]
+        (self.birth, self.template, self.death, self.final_slot, self.n_final, self.n_pruned,
+         self.upd_start, self.upd_sample, self.upd_w, self.trusted) = _structure(self.X, self.par, self.init)
+        self.n_fields = self.birth.shape[0]
+        # the fields born from each template, in order of birth
+        has = self.template >= 0
+        self.children = np.flatnonzero(has)[np.argsort(self.template[has], kind="stable")]
+        counts = np.bincount(self.template[has], minlength=self.n_fields)
+        self.child_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+    def fit(self, y) -> LWPR:
+        """The model ``factory(n_in).fit(X, y)`` would return."""
+        y = np.ascontiguousarray(y, dtype=np.float64)
+        if y.shape != (self.X.shape[0],):
+            raise ValueError(f"y must have shape ({self.X.shape[0]},), got {y.shape}")
+        model = self.factory(self.X.shape[1])
+        model._reset(self.X.shape[1], 1)
+        store = model.stores_[0]
+        store.reserve(self.n_final + 1)  # one spare slot for fields that get pruned
+        scratch = model._ensure_checked()["scratch"]
+        snaps = (np.empty(self.n_fields, dtype=np.int64), np.empty(self.n_fields))
+        _replay(self.X, y, self.birth, self.template, self.final_slot, self.upd_start, self.upd_sample,
+                self.upd_w, self.child_start, self.children, *snaps, *store.arrays(), self.par, self.init, *scratch)
+        store.count[L.N_RFS] = self.n_final
+        store.count[L.N_PRUNED] = self.n_pruned
+        model.n_data_ = self.X.shape[0]
+        return model
+
+    def prediction_cache(self, Z: np.ndarray, cutoff: float = 0.001) -> "PredictionCache":
+        """Activations of the final trusted fields at the rows of Z (fixed for every y)."""
+        return PredictionCache(self, np.ascontiguousarray(Z, dtype=np.float64), cutoff)
+
+
+class PredictionCache:
+    """``model.predict(Z)`` for the models of one plan, from cached activations."""
+
+    def __init__(self, plan: ConstantDPlan, Z: np.ndarray, cutoff: float):
+        centres = np.zeros((plan.n_final, Z.shape[1]))
+        trusted = np.zeros(plan.n_final, dtype=bool)
+        alive = plan.final_slot >= 0
+        centres[plan.final_slot[alive]] = plan.X[plan.birth[alive]]
+        trusted[plan.final_slot[alive]] = plan.trusted[alive]
+        self.Z = Z
+        self.start, self.slot, self.w = _activations(Z, centres, trusted, plan.init[L.INIT_D], plan.par, cutoff)
+
+    def predict(self, model: LWPR) -> np.ndarray:
+        store = model.stores_[0]
+        out = np.empty(self.Z.shape[0])
+        _predict_cached(self.Z, self.start, self.slot, self.w, *store.arrays(), out)
+        return out
+
+
+def applies(model) -> bool:
+    """Whether a freshly built regressor can use the plan."""
+    if type(model) is not LWPR:
+        return False
+    p = model.get_params()
+    return (
+        not p["update_D"]
+        and p["n_out"] in (None, 1)
+        and np.all(np.asarray(p["norm_in"]) == 1.0)
+        and np.all(np.asarray(p["norm_out"]) == 1.0)
+    )
+
+
+@K.jit
+def _structure(X, par, init):
+    """Births, templates, prunings and activations, by the rules of ``step``."""
+    n, n_in = X.shape
+    diag_only = par[L.DIAG_ONLY] != 0.0
+    kernel = int(par[L.KERNEL])
+    tau = par[L.TAU_LAMBDA]
+    lam_inf = par[L.FINAL_LAMBDA] * (1.0 - tau)
+    q_upd = K.q_limit(K.W_UPDATE, kernel)
+    D = init[L.INIT_D]
+    cap = 16
+    birth = np.empty(n, dtype=np.int64)  # at most one field per sample
+    template = np.empty(n, dtype=np.int64)
+    death = np.full(n, n, dtype=np.int64)
+    n_data = np.empty(n)
+    lam = np.empty(n)
+    trust = np.zeros(n, dtype=np.bool_)
+    slot_id = np.empty(n, dtype=np.int64)  # field id in each store slot
+    n_slots = 0
+    n_ids = 0
+    n_pruned = 0
+    ent_id = np.empty(cap * n, dtype=np.int64)
+    ent_sample = np.empty(cap * n, dtype=np.int64)
+    ent_w = np.empty(cap * n)
+    n_ent = 0
+    for row in range(n):
+        x = X[row]
+        q_max = np.inf
+        q_sec = np.inf
+        i_max = -1
+        i_sec = -1
+        for k in range(n_slots):
+            f = slot_id[k]
+            c = X[birth[f]]
+            q = 0.0
+            if diag_only:
+                for i in range(n_in):
+                    d = x[i] - c[i]
+                    q += D[i, i] * d * d
+            else:
+                for i in range(n_in):
+                    acc = 0.0
+                    for j in range(n_in):
+                        acc += D[i, j] * (x[j] - c[j])
+                    q += (x[i] - c[i]) * acc
+            if q < q_sec:
+                if q < q_max:
+                    i_sec, q_sec = i_max, q_max
+                    i_max, q_max = k, q
+                else:
+                    i_sec, q_sec = k, q
+            if q >= q_upd:
+                continue
+            w = K.activation(q, kernel)[0]
+            if w <= K.W_UPDATE:
+                continue
+            if n_ent == ent_id.shape[0]:
+                ent_id = _grow_int(ent_id)
+                ent_sample = _grow_int(ent_sample)
+                ent_w = _grow_float(ent_w)
+            ent_id[n_ent] = f
+            ent_sample[n_ent] = row
+            ent_w[n_ent] = w
+            n_ent += 1
+            # update_regression trusts a field from its count before this update
+            if n_data[f] > 2.0 * n_in:
+                trust[f] = True
+            n_data[f] = n_data[f] * lam[f] + 1.0
+            lam[f] = tau * lam[f] + lam_inf
+        w_max = K.activation(q_max, kernel)[0] if i_max >= 0 else 0.0
+        w_sec = K.activation(q_sec, kernel)[0] if i_sec >= 0 else 0.0
+        if w_max <= par[L.W_GEN]:
+            t = slot_id[i_max] if (w_max > 0.1 * par[L.W_GEN] and trust[slot_id[i_max]]) else -1
+            birth[n_ids] = row
+            template[n_ids] = t
+            n_data[n_ids] = 1e-10
+            lam[n_ids] = par[L.INIT_LAMBDA]
+            slot_id[n_slots] = n_ids
+            n_slots += 1
+            n_ids += 1
+        elif w_sec > par[L.W_PRUNE]:
+            # the traces of D are equal (one constant metric): prune() takes i_sec
+            victim = i_sec
+            death[slot_id[victim]] = row
+            slot_id[victim] = slot_id[n_slots - 1]
+            n_slots -= 1
+            n_pruned += 1
+    final_slot = np.full(n_ids, -1, dtype=np.int64)
+    for k in range(n_slots):
+        final_slot[slot_id[k]] = k
+    # updates grouped by field, each group in sample order
+    order = np.argsort(ent_id[:n_ent], kind="mergesort")
+    upd_sample = ent_sample[:n_ent][order]
+    upd_w = ent_w[:n_ent][order]
+    counts = np.bincount(ent_id[:n_ent], minlength=n_ids)
+    upd_start = np.zeros(n_ids + 1, dtype=np.int64)
+    upd_start[1:] = np.cumsum(counts)
+    return (birth[:n_ids].copy(), template[:n_ids].copy(), death[:n_ids].copy(), final_slot, n_slots, n_pruned,
+            upd_start, upd_sample, upd_w, trust[:n_ids].copy())
+
+
+@K.jit
+def _grow_int(a):
+    b = np.empty(2 * a.shape[0], dtype=a.dtype)
+    b[: a.shape[0]] = a
+    return b
+
+
+@K.jit
+def _grow_float(a):
+    b = np.empty(2 * a.shape[0])
+    b[: a.shape[0]] = a
+    return b
+
+
+@K.jit_no_refcount
+def _replay(X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, child_start, children,
+            snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres):
+    """Every field's regressions, field after field, in order of birth.
+
+    A field born from a template starts from the template's number of
+    projections and offset as they were at its birth; those snapshots are
+    taken while the template is replayed (templates are always older).
+    """
+    n_ids = birth.shape[0]
+    n, n_in = X.shape
+    tau = par[L.TAU_LAMBDA]
+    lam_inf = par[L.FINAL_LAMBDA] * (1.0 - tau)
+    spare = nreg.shape[0] - 1
+    e_cv, xmz, s, xu = vecs[0], vecs[4], vecs[5], vecs[6]
+    for f in range(n_ids):
+        k = final_slot[f] if final_slot[f] >= 0 else spare
+        b = birth[f]
+        t = template[f]
+        x0 = X[b]
+        if t < 0:
+            K.init_rf(k, x0, y[b], -1, init, mat, pvec, proj, vec, scal, nreg, par)
+        else:
+            # init_rf with a template copies its metric (the constant init_D here),
+            # its number of projections and its offset at the time of birth
+            K.init_rf(k, x0, 0.0, -1, init, mat, pvec, proj, vec, scal, nreg, par)
+            nr = snap_nreg[f]
+            scal[k, L.BETA0] = snap_beta0[f]
+            for j in range(nr):
+                proj[k, L.SS2, j] = par[L.INIT_S2]
+                pvec[k, L.U, j, j] = 1.0
+                pvec[k, L.P, j, j] = 1.0
+                proj[k, L.SUM_W, j] = 1e-10
+                proj[k, L.N_DATA, j] = 1e-10
+                proj[k, L.LAM, j] = par[L.INIT_LAMBDA]
+            nreg[k] = nr
+        c = child_start[f]
+        c_end = child_start[f + 1]
+        for e in range(upd_start[f], upd_start[f + 1]):
+            row = upd_sample[e]
+            while c < c_end and birth[children[c]] < row:
+                snap_nreg[children[c]] = nreg[k]
+                snap_beta0[children[c]] = scal[k, L.BETA0]
+                c += 1
+            w = upd_w[e]
+            x = X[row]
+            scal[k, L.W] = w
+            ymz = K.update_means(k, x, y[row], w, vec, proj, scal, xmz)
+            K.update_regression(k, xmz, ymz, w, pvec, proj, scal, nreg, xres, e_cv, s, xu)
+            K.maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in)
+            for j in range(nreg[k]):
+                proj[k, L.N_DATA, j] = proj[k, L.N_DATA, j] * proj[k, L.LAM, j] + 1.0
+                proj[k, L.LAM, j] = tau * proj[k, L.LAM, j] + lam_inf
+        while c < c_end:
+            snap_nreg[children[c]] = nreg[k]
+            snap_beta0[children[c]] = scal[k, L.BETA0]
+            c += 1
+        # the activation of the last sample, as the sample-by-sample loop leaves it
+        last = upd_start[f + 1] - 1
+        scal[k, L.W] = upd_w[last] if last >= upd_start[f] and upd_sample[last] == n - 1 else 0.0
+
+
+@K.jit
+def _activations(Z, centres, trusted, D, par, cutoff):
+    """For each row of Z, the trusted fields activated above ``cutoff`` (CSR)."""
+    n, n_in = Z.shape
+    K_ = centres.shape[0]
+    diag_only = par[L.DIAG_ONLY] != 0.0
+    kernel = int(par[L.KERNEL])
+    q_cut = K.q_limit(cutoff, kernel)
+    start = np.zeros(n + 1, dtype=np.int64)
+    slots = np.empty(16 * n + 16, dtype=np.int64)
+    ws = np.empty(16 * n + 16)
+    m = 0
+    for row in range(n):
+        z = Z[row]
+        for k in range(K_):
+            if not trusted[k]:
+                continue
+            q = 0.0
+            if diag_only:
+                for i in range(n_in):
+                    d = z[i] - centres[k, i]
+                    q += D[i, i] * d * d
+            else:
+                for i in range(n_in):
+                    acc = 0.0
+                    for j in range(n_in):
+                        acc += D[i, j] * (z[j] - centres[k, j])
+                    q += (z[i] - centres[k, i]) * acc
+            if q >= q_cut:
+                continue
+            w = K.activation(q, kernel)[0]
+            if w <= cutoff:
+                continue
+            if m == slots.shape[0]:
+                slots = _grow_int(slots)
+                ws = _grow_float(ws)
+            slots[m] = k
+            ws[m] = w
+            m += 1
+        start[row + 1] = m
+    return start, slots[:m].copy(), ws[:m].copy()
+
+
+@K.jit
+def _predict_cached(Z, start, slots, ws, mat, pvec, proj, vec, scal, nreg, count, out):
+    """Eq. (9) from cached activations, with the arithmetic of predict_rows."""
+    n_in = Z.shape[1]
+    slopes = K.local_slopes(pvec, proj, nreg, count, n_in)
+    for row in range(Z.shape[0]):
+        z = Z[row]
+        sum_w = 0.0
+        sum_wy = 0.0
+        for e in range(start[row], start[row + 1]):
+            k = slots[e]
+            w = ws[e]
+            yk = scal[k, L.BETA0]
+            for i in range(n_in):
+                yk += slopes[k, i] * (z[i] - vec[k, L.MEAN_X, i])
+            sum_w += w
+            sum_wy += w * yk
+        out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0
