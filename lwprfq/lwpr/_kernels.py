@@ -690,45 +690,62 @@ def local_slopes(pvec, proj, nreg, count, n_in):
 
 
 @jit
-def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_conf, out, conf):
-    """Eq. (9) for every row of normalised X, with confidence bounds.
+def gather_trusted(mat, pvec, proj, vec, scal, nreg, count):
+    """The trusted fields' centres, metrics and affine maps in small arrays.
 
-    The confidence bound follows the reference library: the weighted spread
-    of the local predictions plus each field's predictive variance
-    sum_e_cv2 / (sum_w - SSp) * (1 + w * sum_j s_j^2 / SS2_j).
+    Prediction scans every trusted field for every query; gathering what it
+    reads into contiguous arrays (and field-contiguous ones for the
+    diagonal distances) once per model state makes that scan fast.
     """
-    n, n_in = X.shape
-    diag_only = par[DIAG_ONLY] != 0.0
-    kernel = int(par[KERNEL])
-    q_cut = q_limit(cutoff, kernel)
-    # the trusted fields' centres, metrics and affine maps, gathered into
-    # small contiguous arrays: the scan over fields reads them for every row
+    n_in = vec.shape[2]
     K_all = count[N_RFS]
     slopes_all = local_slopes(pvec, proj, nreg, count, n_in)
-    keep = np.array([k for k in range(K_all) if scal[k, TRUST] != 0.0], dtype=np.int64)
-    K = keep.shape[0]
-    centre = np.empty((K, n_in))
-    metric = np.empty((K, n_in, n_in))
-    mean = np.empty((K, n_in))
-    slope = np.empty((K, n_in))
-    beta0 = np.empty(K)
-    for t in range(K):
+    n_keep = 0
+    for k in range(K_all):
+        if scal[k, TRUST] != 0.0:
+            n_keep += 1
+    keep = np.empty(n_keep, dtype=np.int64)
+    t = 0
+    for k in range(K_all):
+        if scal[k, TRUST] != 0.0:
+            keep[t] = k
+            t += 1
+    centre = np.empty((n_keep, n_in))
+    metric = np.empty((n_keep, n_in, n_in))
+    mean = np.empty((n_keep, n_in))
+    slope = np.empty((n_keep, n_in))
+    beta0 = np.empty(n_keep)
+    centre_t = np.empty((n_in, n_keep))
+    diag_t = np.empty((n_in, n_keep))
+    for t in range(n_keep):
         k = keep[t]
         beta0[t] = scal[k, BETA0]
         for i in range(n_in):
             centre[t, i] = vec[k, C, i]
+            centre_t[i, t] = vec[k, C, i]
+            diag_t[i, t] = mat[k, D, i, i]
             mean[t, i] = vec[k, MEAN_X, i]
             slope[t, i] = slopes_all[k, i]
             for j in range(n_in):
                 metric[t, i, j] = mat[k, D, i, j]
-    # with a diagonal metric the distances to all fields are computed dimension
-    # by dimension over fields stored field-contiguous, a loop the compiler
-    # vectorises; each distance still sums its terms in the order of i
-    centre_t = np.ascontiguousarray(centre.T)
-    diag_t = np.empty((n_in, K))
-    for i in range(n_in):
-        for t in range(K):
-            diag_t[i, t] = metric[t, i, i]
+    return keep, centre, metric, mean, slope, beta0, centre_t, diag_t
+
+
+@jit
+def predict_rows(X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
+                 pvec, proj, scal, nreg, par, with_conf, out, conf):
+    """Eq. (9) for every row of normalised X, with confidence bounds.
+
+    Takes the arrays of :func:`gather_trusted`.  The confidence bound follows
+    the reference library: the weighted spread of the local predictions plus
+    each field's predictive variance
+    sum_e_cv2 / (sum_w - SSp) * (1 + w * sum_j s_j^2 / SS2_j).
+    """
+    n, n_in = X.shape
+    K = keep.shape[0]
+    diag_only = par[DIAG_ONLY] != 0.0
+    kernel = int(par[KERNEL])
+    q_cut = q_limit(cutoff, kernel)
     qs = np.empty(K)
     dx = np.empty(n_in)
     s = np.empty(n_in)
@@ -740,6 +757,8 @@ def predict_rows(X, cutoff, mat, pvec, proj, vec, scal, nreg, count, par, with_c
         sum_wyy = 0.0
         sum_conf = 0.0
         if diag_only:
+            # distances to all fields dimension by dimension: a loop the
+            # compiler vectorises; each still sums its terms in order of i
             qs[:] = 0.0
             for i in range(n_in):
                 xi = x[i]

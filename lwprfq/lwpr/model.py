@@ -521,6 +521,24 @@ class LWPR:
     # ------------------------------------------------------------------
     # prediction
 
+    def _gathered(self) -> list:
+        """Per output, the trusted fields in the arrays predict_rows scans.
+
+        Cached on each store until the model learns again (``n_data_``
+        changes), so that repeated queries of a fixed model -- a policy's
+        rollouts -- skip it.  The cache lives on the stores, not on the
+        estimator: ``predict`` leaves the estimator's attributes unchanged.
+        """
+        key = (id(self.stores_), self.n_data_)
+        out = []
+        for st in self.stores_:
+            cached = getattr(st, "_gathered", None)
+            if cached is None or cached[0] != key:
+                cached = (key, K.gather_trusted(*st.arrays()))
+                st._gathered = cached
+            out.append(cached[1])
+        return out
+
     def predict(self, X, return_conf: bool = False, cutoff: float = 0.001):
         """Predict every row of X (eq. 9 of the paper).
 
@@ -545,10 +563,11 @@ class LWPR:
         n = X.shape[0]
         out = np.empty((n, self.n_out_))
         conf = np.empty((n, self.n_out_))
-        for o, store in enumerate(self.stores_):
+        for o, (store, gathered) in enumerate(zip(self.stores_, self._gathered())):
             yo = np.empty(n)
             co = np.empty(n)
-            K.predict_rows(Xn, cutoff, *store.arrays(), checked["par"], bool(return_conf), yo, co)
+            K.predict_rows(Xn, cutoff, *gathered, store.pvec, store.proj, store.scal, store.nreg,
+                           checked["par"], bool(return_conf), yo, co)
             out[:, o] = yo
             conf[:, o] = co
         out *= checked["norm_out"]
