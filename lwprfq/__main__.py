@@ -47,10 +47,12 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             EXPERIMENTS[name](n_jobs=args.n_jobs, results_dir=args.results)
             print(f"{name}: done in {time.perf_counter() - t0:.0f} s", flush=True)
-    from .report import write_all
+    from .report import update_readme, write_all
 
     written = write_all(args.results, args.out)
     print(f"wrote {len(written)} files to {args.out}/")
+    if args.out == "paper_figures" and update_readme("README.md", args.results):
+        print("updated the results section of README.md")
     return 0
 
 

@@ -124,6 +124,12 @@ def mountain_car_rows(records, parameter: str) -> list[dict]:
             ok = arr[np.isfinite(arr)]
             row[name] = float(ok.mean()) if ok.size else float("nan")
             row[name + "_sd"] = float(ok.std()) if ok.size else float("nan")
+            if name == "bellman_residual":
+                row[name + "_median"] = float(np.median(ok)) if ok.size else float("nan")
+                row[name + "_q25"] = float(np.quantile(ok, 0.25)) if ok.size else float("nan")
+                row[name + "_q75"] = float(np.quantile(ok, 0.75)) if ok.size else float("nan")
+                # a residual above 1 means Q left the range of the returns (|Q| <= 1)
+                row["diverged"] = int(np.sum(arr > 1.0))
         rows.append(row)
     return rows
 
@@ -167,20 +173,30 @@ def plot_mountain_car(rows: list[dict], parameter: str, criterion: str, ax=None,
     if ax is None:
         _, ax = plt.subplots()
     symbol = {"d": "d", "penalty": "P"}[parameter]
+    robust = criterion == "bellman_residual"
     for value in sorted({r[parameter] for r in rows}):
         sel = sorted((r for r in rows if r[parameter] == value), key=lambda r: r["n_trajectories"])
         x = [r["n_trajectories"] for r in sel]
-        y = np.array([r[criterion] for r in sel])
-        sd = np.array([r[criterion + "_sd"] for r in sel])
+        if robust:
+            # a few runs diverge by tens of orders of magnitude: median and quartiles
+            y = np.array([r[criterion + "_median"] for r in sel])
+            lo = np.array([r[criterion + "_q25"] for r in sel])
+            hi = np.array([r[criterion + "_q75"] for r in sel])
+        else:
+            y = np.array([r[criterion] for r in sel])
+            sd = np.array([r[criterion + "_sd"] for r in sel])
+            lo, hi = y - sd, y + sd
         ax.plot(x, y, label=f"{symbol} = {value:g}")
-        ax.fill_between(x, y - sd, y + sd, alpha=0.15)
-    if criterion == "bellman_residual":
-        zero = sorted({(r["n_trajectories"], r["bellman_residual_zero_q"]) for r in rows})
-        ax.plot([z[0] for z in zero], [z[1] for z in zero], color="grey", ls="--", marker="", label="Q = 0")
+        ax.fill_between(x, lo, hi, alpha=0.15)
+    if robust:
+        sizes = sorted({r["n_trajectories"] for r in rows})
+        zero = [np.mean([r["bellman_residual_zero_q"] for r in rows if r["n_trajectories"] == n]) for n in sizes]
+        ax.plot(sizes, zero, color="grey", ls="--", marker="", label="Q = 0 (mean)")
         ax.set_yscale("log")
     ax.set_xscale("log")
     ax.set_xlabel("training-set size (random trajectories)")
-    ax.set_ylabel({"E[n]": "E[n] (steps to the goal)", "bellman_residual": "Bellman residual"}[criterion])
+    ax.set_ylabel({"E[n]": "E[n] (steps to the goal), mean +- sd",
+                   "bellman_residual": "Bellman residual, median and quartiles"}[criterion])
     ax.set_title(label or "")
     ax.legend()
     return ax
@@ -285,3 +301,41 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
             written.append(path)
         plt.close(fig)
     return written
+
+
+README_START = "<!-- results:start -->"
+README_END = "<!-- results:end -->"
+
+
+def readme_block(results_dir=None) -> str:
+    """The README's results section: both tables and the four figures."""
+    parts = []
+    t1 = load_records("table1", results_dir)
+    if t1:
+        parts += ["**Table I** (inverted pendulum; successful runs of ten; `paper` is the paper's number):", "",
+                  markdown(table1_rows(t1), ["variant", "n_trajectories", "successes", "runs", "paper",
+                                             "median_iterations_to_success"]), ""]
+    t2 = load_records("table2", results_dir)
+    if t2:
+        parts += ["**Table II** (pendulum with k noise problems; average balance time of 3000):", "",
+                  markdown(table2_rows(t2), ["n_noise", "average_length", "sd", "runs", "paper", "rfs_per_action"], digits=4), ""]
+    figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in FIGURES.items()
+            if load_records(FIGURES[name][0], results_dir)]
+    if figs:
+        parts += ["**Figures 1 to 4** (mountain car; E[n] with the share of successful starts in "
+                  "`notebooks/02_mountain_car_figures.ipynb`):", "", " ".join(figs), ""]
+    return "\n".join(parts)
+
+
+def update_readme(path="README.md", results_dir=None) -> bool:
+    """Replace the README's block between the results markers; False if it has none."""
+    path = Path(path)
+    if not path.exists():
+        return False
+    text = path.read_text()
+    if README_START not in text or README_END not in text:
+        return False
+    head, rest = text.split(README_START, 1)
+    _, tail = rest.split(README_END, 1)
+    path.write_text(head + README_START + "\n" + readme_block(results_dir) + README_END + tail)
+    return True

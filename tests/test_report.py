@@ -47,3 +47,14 @@ def test_figures_command_writes_every_available_output(tmp_path):
     assert names == ["figure1.pdf", "figure1.png", "figure3.pdf", "figure3.png",
                      "mountain_car_constant_D.csv", "mountain_car_constant_D.md", "table1.csv", "table1.md"]
     assert (out / "table1.csv").read_text().startswith("variant,n_trajectories,successes")
+
+
+def test_readme_results_block_is_rewritten(tmp_path):
+    fake_records(tmp_path / "results")
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n<!-- results:start -->\nold numbers\n<!-- results:end -->\noutro\n")
+    assert report.update_readme(readme, tmp_path / "results")
+    text = readme.read_text()
+    assert "old numbers" not in text and "| constant_D | 50 | 2 | 3 | 0 |" in text
+    assert text.startswith("intro\n") and text.endswith("outro\n") and "figure1.png" in text
+    assert not report.update_readme(tmp_path / "missing.md", tmp_path / "results")
