@@ -154,12 +154,7 @@ def _structure(X, par, init):
                     for j in range(n_in):
                         acc += D[i, j] * (x[j] - c[j])
                     q += (x[i] - c[i]) * acc
-            if q < q_sec:
-                if q < q_max:
-                    i_sec, q_sec = i_max, q_max
-                    i_max, q_max = k, q
-                else:
-                    i_sec, q_sec = k, q
+            i_max, q_max, i_sec, q_sec = K.top_two(k, q, i_max, q_max, i_sec, q_sec)
             if q >= q_upd:
                 continue
             w = K.activation(q, kernel)[0]

@@ -125,6 +125,16 @@ def q_limit(w_min, kernel):
 
 
 @inline
+def top_two(k, q, i_max, q_max, i_sec, q_sec):
+    """Keep the two nearest fields (smallest q: w decreases with q)."""
+    if q < q_sec:
+        if q < q_max:
+            return k, q, i_max, q_max
+        return i_max, q_max, k, q
+    return i_max, q_max, i_sec, q_sec
+
+
+@inline
 def activation(q, kernel):
     """Return w, dw/dq and d2w/dq2 for the squared distance q (eq. 8)."""
     if kernel == BISQUARE:
@@ -585,12 +595,7 @@ def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch):
                 for j in range(n_in):
                     row += mat[k, D, i, j] * (x[j] - vec[k, C, j])
                 q += (x[i] - vec[k, C, i]) * row
-        if q < q_sec:
-            if q < q_max:
-                i_sec, q_sec = i_max, q_max
-                i_max, q_max = k, q
-            else:
-                i_sec, q_sec = k, q
+        i_max, q_max, i_sec, q_sec = top_two(k, q, i_max, q_max, i_sec, q_sec)
         if q >= q_upd:
             scal[k, W] = 0.0
             continue
