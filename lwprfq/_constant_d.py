@@ -35,9 +35,11 @@ class ConstantDPlan:
         unit normalisation.
     X : array (n, n_in)
         The inputs, in the order they will be presented.
+    init_D_rows : array (n, n_in), optional
+        Per-row initial diagonal metrics (see :meth:`LWPR.partial_fit`).
     """
 
-    def __init__(self, factory, X: np.ndarray):
+    def __init__(self, factory, X: np.ndarray, init_D_rows=None):
         self.factory = factory
         self.X = np.ascontiguousarray(X, dtype=np.float64)
         model = factory(self.X.shape[1])
@@ -45,8 +47,11 @@ class ConstantDPlan:
             raise ValueError("ConstantDPlan needs single-output LWPR models with update_D=False and unit normalisation")
         checked = model._check_params(self.X.shape[1], 1)
         self.par, self.init = checked["par"], checked["init"]
+        rows = model._check_rows(init_D_rows, self.X)
+        self.row_D = checked["no_rows"] if rows is None else rows
         (self.birth, self.template, self.death, self.final_slot, self.n_final, self.n_pruned,
-         self.upd_start, self.upd_sample, self.upd_w, self.trusted) = _structure(self.X, self.par, self.init)
+         self.upd_start, self.upd_sample, self.upd_w, self.trusted,
+         self.field_D) = _structure(self.X, self.par, self.init, self.row_D)
         self.n_fields = self.birth.shape[0]
         # the fields born from each template, in order of birth
         has = self.template >= 0
@@ -55,7 +60,7 @@ class ConstantDPlan:
         self.child_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
 
     def fit(self, y) -> LWPR:
-        """The model ``factory(n_in).fit(X, y)`` would return."""
+        """The model ``factory(n_in).fit(X, y, init_D_rows=...)`` would return."""
         y = np.ascontiguousarray(y, dtype=np.float64)
         if y.shape != (self.X.shape[0],):
             raise ValueError(f"y must have shape ({self.X.shape[0]},), got {y.shape}")
@@ -66,7 +71,8 @@ class ConstantDPlan:
         scratch = model._ensure_checked()["scratch"]
         snaps = (np.empty(self.n_fields, dtype=np.int64), np.empty(self.n_fields))
         _replay(self.X, y, self.birth, self.template, self.final_slot, self.upd_start, self.upd_sample,
-                self.upd_w, self.child_start, self.children, *snaps, *store.arrays(), self.par, self.init, *scratch)
+                self.upd_w, self.child_start, self.children, *snaps, *store.arrays(), self.par, self.init, *scratch,
+                self.row_D)
         store.count[L.N_RFS] = self.n_final
         store.count[L.N_PRUNED] = self.n_pruned
         model.n_data_ = self.X.shape[0]
@@ -82,12 +88,14 @@ class PredictionCache:
 
     def __init__(self, plan: ConstantDPlan, Z: np.ndarray, cutoff: float):
         centres = np.zeros((plan.n_final, Z.shape[1]))
+        metrics = np.zeros((plan.n_final, Z.shape[1]))
         trusted = np.zeros(plan.n_final, dtype=bool)
         alive = plan.final_slot >= 0
         centres[plan.final_slot[alive]] = plan.X[plan.birth[alive]]
+        metrics[plan.final_slot[alive]] = plan.field_D[alive]
         trusted[plan.final_slot[alive]] = plan.trusted[alive]
         self.Z = Z
-        self.start, self.slot, self.w = _activations(Z, centres, trusted, plan.init[L.INIT_D], plan.par, cutoff)
+        self.start, self.slot, self.w = _activations(Z, centres, metrics, trusted, plan.init[L.INIT_D], plan.par, cutoff)
 
     def predict(self, model: LWPR) -> np.ndarray:
         store = model.stores_[0]
@@ -110,8 +118,12 @@ def applies(model) -> bool:
 
 
 @K.jit
-def _structure(X, par, init):
-    """Births, templates, prunings and activations, by the rules of ``step``."""
+def _structure(X, par, init, row_D):
+    """Births, templates, prunings and activations, by the rules of ``step``.
+
+    Every field keeps the metric it was born with: ``init_D`` (copied from
+    template to template), or the diagonal ``row_D[birth]`` when given.
+    """
     n, n_in = X.shape
     diag_only = par[L.DIAG_ONLY] != 0.0
     kernel = int(par[L.KERNEL])
@@ -119,6 +131,7 @@ def _structure(X, par, init):
     lam_inf = par[L.FINAL_LAMBDA] * (1.0 - tau)
     q_upd = K.q_limit(K.W_UPDATE, kernel)
     D = init[L.INIT_D]
+    field_D = np.empty((n, n_in))  # the diagonal of each field's metric
     cap = 16
     birth = np.empty(n, dtype=np.int64)  # at most one field per sample
     template = np.empty(n, dtype=np.int64)
@@ -147,7 +160,7 @@ def _structure(X, par, init):
             if diag_only:
                 for i in range(n_in):
                     d = x[i] - c[i]
-                    q += D[i, i] * d * d
+                    q += field_D[f, i] * d * d
             else:
                 for i in range(n_in):
                     acc = 0.0
@@ -179,14 +192,21 @@ def _structure(X, par, init):
             t = slot_id[i_max] if (w_max > 0.1 * par[L.W_GEN] and trust[slot_id[i_max]]) else -1
             birth[n_ids] = row
             template[n_ids] = t
+            for i in range(n_in):
+                field_D[n_ids, i] = row_D[row, i] if row_D.shape[0] > 0 else D[i, i]
             n_data[n_ids] = 1e-10
             lam[n_ids] = par[L.INIT_LAMBDA]
             slot_id[n_slots] = n_ids
             n_slots += 1
             n_ids += 1
         elif w_sec > par[L.W_PRUNE]:
-            # the traces of D are equal (one constant metric): prune() takes i_sec
-            victim = i_sec
+            # as prune(): of the two, the field whose metric has the smaller trace
+            tr_max = 0.0
+            tr_sec = 0.0
+            for i in range(n_in):
+                tr_max += field_D[slot_id[i_max], i]
+                tr_sec += field_D[slot_id[i_sec], i]
+            victim = i_max if tr_max < tr_sec else i_sec
             death[slot_id[victim]] = row
             slot_id[victim] = slot_id[n_slots - 1]
             n_slots -= 1
@@ -202,7 +222,7 @@ def _structure(X, par, init):
     upd_start = np.zeros(n_ids + 1, dtype=np.int64)
     upd_start[1:] = np.cumsum(counts)
     return (birth[:n_ids].copy(), template[:n_ids].copy(), death[:n_ids].copy(), final_slot, n_slots, n_pruned,
-            upd_start, upd_sample, upd_w, trust[:n_ids].copy())
+            upd_start, upd_sample, upd_w, trust[:n_ids].copy(), field_D[:n_ids].copy())
 
 
 @K.jit
@@ -221,7 +241,7 @@ def _grow_float(a):
 
 @K.jit_no_refcount
 def _replay(X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, child_start, children,
-            snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres):
+            snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres, row_D):
     """Every field's regressions, field after field, in order of birth.
 
     A field born from a template starts from the template's number of
@@ -240,11 +260,11 @@ def _replay(X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, chi
         t = template[f]
         x0 = X[b]
         if t < 0:
-            K.init_rf(k, x0, y[b], -1, init, mat, pvec, proj, vec, scal, nreg, par)
+            K.init_rf(k, x0, y[b], -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
         else:
-            # init_rf with a template copies its metric (the constant init_D here),
-            # its number of projections and its offset at the time of birth
-            K.init_rf(k, x0, 0.0, -1, init, mat, pvec, proj, vec, scal, nreg, par)
+            # init_rf with a template copies its metric (init_D here; row_D[b]
+            # overrides both), its number of projections and its offset at birth
+            K.init_rf(k, x0, 0.0, -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
             nr = snap_nreg[f]
             scal[k, L.BETA0] = snap_beta0[f]
             for j in range(nr):
@@ -282,7 +302,7 @@ def _replay(X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, chi
 
 
 @K.jit
-def _activations(Z, centres, trusted, D, par, cutoff):
+def _activations(Z, centres, metrics, trusted, D, par, cutoff):
     """For each row of Z, the trusted fields activated above ``cutoff`` (CSR)."""
     n, n_in = Z.shape
     K_ = centres.shape[0]
@@ -302,7 +322,7 @@ def _activations(Z, centres, trusted, D, par, cutoff):
             if diag_only:
                 for i in range(n_in):
                     d = z[i] - centres[k, i]
-                    q += D[i, i] * d * d
+                    q += metrics[k, i] * d * d
             else:
                 for i in range(n_in):
                     acc = 0.0

@@ -47,7 +47,8 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
     row = 0
     while row < S.shape[0]:
         fields = tuple(tuple(getattr(st, f) for st in stores) for f in L.RFStore.FIELDS)
-        row, full = _pass(S, A, R, S2, terminal, gamma, CUTOFF, *fields, checked["par"], checked["init"], row, *scratch)
+        row, full = _pass(S, A, R, S2, terminal, gamma, CUTOFF, *fields, checked["par"], checked["init"], row, *scratch,
+                          np.zeros((0, n_in)))
         if full >= 0:
             stores[full].reserve(1)
     for m, n in zip(models, counts_before):
@@ -55,7 +56,7 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
 
 
 @K.jit_no_refcount
-def _pass(S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start, ws_mats, ws_vecs, ws_xres):
+def _pass(S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start, ws_mats, ws_vecs, ws_xres, no_rows):
     n = S.shape[0]
     n_act = len(mats)
     scratch = K.scratch_views(ws_mats, ws_vecs, ws_xres)
@@ -72,5 +73,5 @@ def _pass(S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs,
         a = A[row]
         if counts[a][L.N_RFS] >= nregs[a].shape[0]:
             return row, a
-        K.step(S[row], target, mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a], counts[a], par, init, scratch)
+        K.step(S[row], target, mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a], counts[a], par, init, scratch, no_rows, 0)
     return n, -1

@@ -153,3 +153,17 @@ def test_cached_structure_handles_templates_and_pruning():
         assert np.array_equal(plan.prediction_cache(X[:300]).predict(model), fresh.predict(X[:300]))
     with pytest.raises(ValueError, match="update_D=False"):
         ConstantDPlan(LWPRRegressor(update_D=True), X)
+
+
+def test_cached_structure_with_per_row_metrics():
+    from lwprfq._constant_d import ConstantDPlan
+
+    rng = np.random.default_rng(5)
+    X = rng.standard_normal((1500, 2))
+    y = np.cos(X[:, 0]) + 0.1 * rng.standard_normal(1500)
+    rows = np.exp(rng.uniform(0.0, 2.0, (1500, 2)))
+    factory = LWPRRegressor(d=2.0, w_gen=0.4, options={"w_prune": 0.6})
+    plan = ConstantDPlan(factory, X, init_D_rows=rows)
+    model, fresh = plan.fit(y), factory(2).fit(X, y, init_D_rows=rows)
+    assert model == fresh and model.n_pruned > 0
+    assert np.array_equal(plan.prediction_cache(X[:200]).predict(model), fresh.predict(X[:200]))

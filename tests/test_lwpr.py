@@ -411,3 +411,42 @@ def test_scikit_learn_check_estimator():
     check_estimator(LWPR())
     assert clone(LWPR(2, w_gen=0.3)).get_params() == LWPR(2, w_gen=0.3).get_params()
     assert sklearn.__version__
+
+
+# ----------------------------------------------------------------------------
+# per-row initial metrics (section VI of the Fitted-Q paper)
+
+
+def test_per_row_metrics_equal_to_init_d_change_nothing():
+    X, y = cross_data(300, seed=15)
+    plain = LWPR(2, init_D=30.0).fit(X, y)
+    rows = LWPR(2, init_D=30.0).fit(X, y, init_D_rows=np.full_like(X, 30.0))
+    assert plain == rows
+
+
+def test_new_fields_take_the_metric_of_the_row_that_creates_them():
+    X, y = cross_data(400, seed=16)
+    rows = np.column_stack([np.linspace(10, 90, 400), np.linspace(90, 10, 400)])
+    model = LWPR(2, init_D=30.0, update_D=False).fit(X, y, init_D_rows=rows)
+    rfs = model.receptive_fields()
+    for c, D in zip(rfs.center, rfs.D):
+        i = int(np.flatnonzero(np.all(X == c, axis=1))[0])
+        assert np.array_equal(np.diag(D), rows[i]) and D[0, 1] == 0.0
+    assert len({tuple(np.diag(D)) for D in rfs.D}) == len(rfs)
+
+
+@pytest.mark.parametrize(
+    "rows, params, message",
+    [
+        (np.ones((10, 3)), {}, "shape"),
+        (np.zeros((10, 2)), {}, "positive"),
+        (np.full((10, 2), np.nan), {}, "NaN"),
+        (np.ones((10, 2)), {"diag_only": False, "init_D": np.eye(2)}, "diag_only"),
+    ],
+)
+def test_bad_per_row_metrics_are_rejected(rows, params, message):
+    X, y = cross_data(10, seed=17)
+    model = LWPR(2, **params)
+    with pytest.raises(ValueError, match=message):
+        model.fit(X, y, init_D_rows=rows)
+    assert not hasattr(model, "n_in_")

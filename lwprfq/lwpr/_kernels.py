@@ -476,12 +476,14 @@ def copy_rf(src, dst, mat, pvec, proj, vec, scal):
 
 
 @inline
-def init_rf(k, x, y, template, init, mat, pvec, proj, vec, scal, nreg, par):
+def init_rf(k, x, y, template, init, mat, pvec, proj, vec, scal, nreg, par, row_D, row):
     """Create receptive field k centred at x.
 
     Its metric comes from ``init`` or, when ``template >= 0``, is copied
     (with the number of projections, learning rates and offset) from the
-    receptive field ``template``.
+    receptive field ``template``.  When per-sample metrics are given
+    (``row_D`` has rows), the diagonal metric ``row_D[row]`` replaces the
+    initial or copied one; the rest is as above.
     """
     n_in = x.shape[0]
     clear_rf(k, mat, pvec, proj, vec, scal)
@@ -501,6 +503,13 @@ def init_rf(k, x, y, template, init, mat, pvec, proj, vec, scal, nreg, par):
                 mat[k, D, i, j] = mat[template, D, i, j]
                 mat[k, M, i, j] = mat[template, M, i, j]
                 mat[k, ALPHA, i, j] = mat[template, ALPHA, i, j]
+    if row_D.shape[0] > 0:
+        for i in range(n_in):
+            for j in range(n_in):
+                mat[k, D, i, j] = 0.0
+                mat[k, M, i, j] = 0.0
+            mat[k, D, i, i] = row_D[row, i]
+            mat[k, M, i, i] = math.sqrt(row_D[row, i])
     for r in range(n_in):
         for m in range(r, n_in):
             mat[k, LOG_ALPHA, r, m] = math.log(mat[k, ALPHA, r, m] + 1e-10)
@@ -556,7 +565,7 @@ def scratch_views(mats, vecs, xres):
 
 
 @inline
-def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch):
+def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch, row_D, row):
     """One sample of the reference library's ``update``, for one output.
 
     Every field activated above ``W_UPDATE`` updates its means, its PLS
@@ -565,6 +574,7 @@ def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch):
     made when none is activated above ``w_gen``, or one of the two most
     active is pruned when both exceed ``w_prune``.  Returns the weighted
     prediction of the trusted fields.  Room for one more field is required.
+    A new field takes the metric ``row_D[row]`` when ``row_D`` has rows.
     """
     dwdM, dJdM, ddwdMdM, ddJ2dMdM, e_cv, ps, pse, dx, xmz, s, xu, xres = scratch
     n_in = x.shape[0]
@@ -591,10 +601,10 @@ def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch):
                 q += mat[k, D, i, i] * d * d
         else:
             for i in range(n_in):
-                row = 0.0
+                acc = 0.0
                 for j in range(n_in):
-                    row += mat[k, D, i, j] * (x[j] - vec[k, C, j])
-                q += (x[i] - vec[k, C, i]) * row
+                    acc += mat[k, D, i, j] * (x[j] - vec[k, C, j])
+                q += (x[i] - vec[k, C, i]) * acc
         i_max, q_max, i_sec, q_sec = top_two(k, q, i_max, q_max, i_sec, q_sec)
         if q >= q_upd:
             scal[k, W] = 0.0
@@ -621,7 +631,7 @@ def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch):
     if w_max <= par[W_GEN]:
         template = i_max if (w_max > 0.1 * par[W_GEN] and scal[i_max, TRUST] != 0.0) else -1
         k_new = count[N_RFS]
-        init_rf(k_new, x, yr, template, init, mat, pvec, proj, vec, scal, nreg, par)
+        init_rf(k_new, x, yr, template, init, mat, pvec, proj, vec, scal, nreg, par, row_D, row)
         count[N_RFS] = k_new + 1
     elif w_sec > par[W_PRUNE]:
         prune(i_max, i_sec, mat, pvec, proj, vec, scal, nreg, count)
@@ -629,8 +639,11 @@ def step(x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch):
 
 
 @jit_no_refcount
-def update_rows(X, y, start, mat, pvec, proj, vec, scal, nreg, count, par, init, yp_out, mats, vecs, xres):
+def update_rows(X, y, start, mat, pvec, proj, vec, scal, nreg, count, par, init, yp_out, mats, vecs, xres, row_D):
     """Feed rows ``start, start+1, ...`` of normalised X, y in order.
+
+    ``row_D`` is empty, or holds one diagonal metric per row for the fields
+    that row creates.
 
     ``yp_out[row]`` receives the prediction made while updating.  Stops
     early when the store is full (a row may add one field) and returns the
@@ -642,12 +655,12 @@ def update_rows(X, y, start, mat, pvec, proj, vec, scal, nreg, count, par, init,
     for row in range(start, n):
         if count[N_RFS] >= capacity:
             return row
-        yp_out[row] = step(X[row], y[row], mat, pvec, proj, vec, scal, nreg, count, par, init, scratch)
+        yp_out[row] = step(X[row], y[row], mat, pvec, proj, vec, scal, nreg, count, par, init, scratch, row_D, row)
     return n
 
 
 @jit_no_refcount
-def update_single(x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres):
+def update_single(x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres, no_rows):
     """One raw sample for one output: the fast path of ``LWPR.update``.
 
     Checks before touching anything; returns (status, prediction) with
@@ -664,7 +677,7 @@ def update_single(x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, cou
     xn = vecs[7]
     for i in range(n_in):
         xn[i] = x[i] / norm_in[i]
-    yp = step(xn, y / norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch_views(mats, vecs, xres))
+    yp = step(xn, y / norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch_views(mats, vecs, xres), no_rows, 0)
     return 0, yp * norm_out
 
 

@@ -270,6 +270,7 @@ class LWPR:
             "norm_in": _positive_vector(self.norm_in, n, "norm_in"),
             "norm_out": _positive_vector(self.norm_out, n_out, "norm_out"),
             "scratch": K.new_scratch(n),
+            "no_rows": np.zeros((0, n)),
         }
 
     def _ensure_checked(self) -> dict:
@@ -452,7 +453,7 @@ class LWPR:
     def _update_single(self, x: np.ndarray, y: float, checked: dict) -> float:
         store = self.stores_[0]
         args = (checked["norm_in"], checked["norm_out"][0])
-        tail = (checked["par"], checked["init"], *checked["scratch"])
+        tail = (checked["par"], checked["init"], *checked["scratch"], checked["no_rows"])
         status, yp = K.update_single(x, y, *args, *store.arrays(), *tail)
         if status == 2:
             store.reserve(1)
@@ -463,20 +464,34 @@ class LWPR:
         self.n_data_ += 1
         return yp
 
-    def partial_fit(self, X, y) -> "LWPR":
-        """Learn the rows of X, y once, in order (a compiled loop)."""
+    def partial_fit(self, X, y, init_D_rows=None) -> "LWPR":
+        """Learn the rows of X, y once, in order (a compiled loop).
+
+        Parameters
+        ----------
+        init_D_rows : array of shape (n_samples, n_in), optional
+            One positive diagonal metric per row, in the units of ``init_D``
+            (normalised inputs): a receptive field created by row i starts
+            with ``D = diag(init_D_rows[i])`` instead of ``init_D`` (or the
+            metric it would copy from a neighbour).  This is
+            the per-field initialisation that section VI of the Fitted-Q paper
+            proposes; it needs ``diag_only``.
+        """
         X, Y = self._check_XY(X, y)
-        if not hasattr(self, "n_in_"):
-            self._reset(*self._dims_from(X, Y))
-        else:
+        fresh = not hasattr(self, "n_in_")
+        dims = self._dims_from(X, Y) if fresh else None
+        if not fresh:
             self._check_X(X)
             n_out = 1 if Y.ndim == 1 else Y.shape[1]
             if n_out != self.n_out_:
                 raise ValueError(f"y has {n_out} outputs, but the model has n_out={self.n_out_}")
-        self._learn(X, Y.reshape(X.shape[0], -1))
+        rows = self._check_rows(init_D_rows, X)
+        if fresh:
+            self._reset(*dims)
+        self._learn(X, Y.reshape(X.shape[0], -1), rows)
         return self
 
-    def fit(self, X, y, n_epochs: int = 1, shuffle: bool = False, random_state=None) -> "LWPR":
+    def fit(self, X, y, n_epochs: int = 1, shuffle: bool = False, random_state=None, init_D_rows=None) -> "LWPR":
         """Start afresh, then learn X, y for ``n_epochs`` passes.
 
         Parameters
@@ -487,25 +502,44 @@ class LWPR:
             Present each pass in a new random order.
         random_state : None, int, SeedSequence or Generator
             Source of the shuffling order.
+        init_D_rows : array of shape (n_samples, n_in), optional
+            Per-row initial metrics, as in :meth:`partial_fit`; shuffled with X.
         """
         X, Y = self._check_XY(X, y)
         n_epochs = check_number(n_epochs, "n_epochs", low=1, integer=True)
-        self._reset(*self._dims_from(X, Y))
+        dims = self._dims_from(X, Y)
+        rows = self._check_rows(init_D_rows, X)
+        self._reset(*dims)
         Y = Y.reshape(X.shape[0], -1)
         rng = as_generator(random_state) if shuffle else None
         for _ in range(n_epochs):
             if rng is None:
-                self._learn(X, Y)
+                self._learn(X, Y, rows)
             else:
                 order = rng.permutation(X.shape[0])
-                self._learn(X[order], Y[order])
+                self._learn(X[order], Y[order], None if rows is None else rows[order])
         return self
 
-    def _learn(self, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    def _check_rows(self, rows, X: np.ndarray):
+        """Validate per-row initial metrics (None passes through)."""
+        if rows is None:
+            return None
+        if not self.diag_only:
+            raise ValueError("init_D_rows needs diag_only=True: it holds diagonal metrics")
+        rows = as_float_array(rows, "init_D_rows", 2)
+        if rows.shape != X.shape:
+            raise ValueError(f"init_D_rows must have shape {X.shape} (one diagonal metric per row of X), got {rows.shape}")
+        if not np.all(rows > 0):
+            bad = np.argwhere(~(rows > 0))[0]
+            raise ValueError(f"init_D_rows must be positive, got {rows[tuple(bad)]} at index ({bad[0]}, {bad[1]})")
+        return rows
+
+    def _learn(self, X: np.ndarray, Y: np.ndarray, rows=None) -> np.ndarray:
         """Feed validated rows to every output; returns the update predictions."""
         checked = self._ensure_checked()
         Xn = X / checked["norm_in"]
         Yn = Y / checked["norm_out"]
+        row_D = checked["no_rows"] if rows is None else rows
         yp = np.empty_like(Yn)
         for o, store in enumerate(self.stores_):
             yo = np.ascontiguousarray(Yn[:, o])
@@ -513,7 +547,8 @@ class LWPR:
             row = 0
             while row < X.shape[0]:
                 store.reserve(1)
-                row = K.update_rows(Xn, yo, row, *store.arrays(), checked["par"], checked["init"], out, *checked["scratch"])
+                row = K.update_rows(Xn, yo, row, *store.arrays(), checked["par"], checked["init"], out,
+                                    *checked["scratch"], row_D)
             yp[:, o] = out
         self.n_data_ += X.shape[0]
         return yp * checked["norm_out"]
