@@ -33,13 +33,15 @@ class Iteration:
 class _QBase:
     """Shared parts: parameters, normalisation, Q evaluation, stopping."""
 
-    def __init__(self, regressor=None, *, gamma=0.95, max_iterations=200, tol=None, normalize=True, cache_structure=True):
+    def __init__(self, regressor=None, *, gamma=0.95, max_iterations=200, tol=None, normalize=True,
+                 cache_structure=True, init_D_rows=None):
         self.regressor = regressor
         self.gamma = gamma
         self.max_iterations = max_iterations
         self.tol = tol
         self.normalize = normalize
         self.cache_structure = cache_structure
+        self.init_D_rows = init_D_rows
 
     def _check(self, transitions) -> Transitions:
         if not isinstance(transitions, Transitions):
@@ -146,6 +148,13 @@ class FittedQ(_QBase):
         fields are the same at every iteration; learn them once and replay
         only the local regressions.  The models are identical bit for bit
         to those fitted afresh, and an iteration is several times faster.
+    init_D_rows : callable, optional
+        ``init_D_rows(iteration, action, X, previous_model) -> array or None``:
+        per-sample initial metrics for the LWPR model of ``action`` (X are
+        that action's normalised training states, ``previous_model`` its
+        model of the last iteration, None at the first).  This is how the
+        D-initialisation heuristic of section VI plugs in (see
+        :mod:`lwprfq.heuristics`).  With a constant D it is asked once.
 
     Attributes
     ----------
@@ -188,7 +197,8 @@ class FittedQ(_QBase):
             if fit_predict is not None:
                 self.models_, q_new = fit_predict(targets)
             else:
-                self.models_ = [factory(T.state_dim).fit(S[r], targets[r]) if r.size else None for r in rows]
+                self.models_ = [self._fit_one(factory, it, a, S[r], targets[r]) if r.size else None
+                                for a, r in enumerate(rows)]
                 q_new = self._q_normalised(distinct)
             delta = np.abs(q_new[at_s, T.actions] - q[at_s, T.actions]).max()
             q = q_new
@@ -196,6 +206,15 @@ class FittedQ(_QBase):
                 break
         return self
 
+
+    def _fit_one(self, factory, iteration, action, X, y):
+        """A fresh regressor for one action, with its per-row metrics if asked for."""
+        model = factory(X.shape[1])
+        if self.init_D_rows is None:
+            return model.fit(X, y)
+        previous = self.models_[action] if iteration > 1 else None
+        rows = self.init_D_rows(iteration, action, X, previous)
+        return model.fit(X, y) if rows is None else model.fit(X, y, init_D_rows=rows)
 
     def _structure_cache(self, factory, S, rows, distinct, n_in):
         """With constant-D LWPR, fit and predict by replaying a fixed structure.
@@ -208,7 +227,9 @@ class FittedQ(_QBase):
 
         if not self.cache_structure or not _constant_d.applies(factory(n_in)):
             return None
-        plans = [_constant_d.ConstantDPlan(factory, S[r]) if r.size else None for r in rows]
+        metric = self.init_D_rows
+        plans = [_constant_d.ConstantDPlan(factory, S[r], None if metric is None else metric(1, a, S[r], None))
+                 if r.size else None for a, r in enumerate(rows)]
         caches = [p.prediction_cache(distinct) if p is not None else None for p in plans]
 
         def fit_predict(targets):
