@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -132,6 +133,71 @@ def mountain_car_rows(records, parameter: str) -> list[dict]:
                 row["diverged"] = int(np.sum(arr > 1.0))
         rows.append(row)
     return rows
+
+
+def heuristic_label(setting: dict) -> str:
+    """How a run of the heuristic experiment (or of the d grid) initialised D."""
+    method = setting.get("method", "grid")
+    if method == "grid":
+        return f"grid d = {setting['d']:g}"
+    if method == "learning_local_nearest":
+        return f"learning D, local -> nearest (x{setting['factor']:g})"
+    return f"{method} (x{setting['factor']:g})"
+
+
+def heuristic_rows(records, grid_records=(), sizes=None) -> list[dict]:
+    """The heuristic beside the constant-d grid, per method and training-set size.
+
+    Mountain-car records give E[n], success and the Bellman residual;
+    pendulum records the successes of ten (Table I's test).
+    """
+    groups = defaultdict(list)
+    for r in list(grid_records) + list(records):
+        size = r["setting"]["n_trajectories"]
+        if sizes is None or size in sizes:
+            groups[(heuristic_label(r["setting"]), size)].append(r["result"])
+    rows = []
+    for (label, size), runs in groups.items():
+        row = {"method": label, "n_trajectories": size, "runs": len(runs),
+               "rfs_per_action": float(np.mean([np.mean(x["n_rfs"]) for x in runs]))}
+        if "E[n]" in runs[0]:
+            en = np.array([x["E[n]"] for x in runs], dtype=float)
+            row["E[n]"] = float(np.nanmean(en)) if np.isfinite(en).any() else float("nan")
+            row["success"] = float(np.mean([x["success"] for x in runs]))
+            row["bellman_residual_median"] = float(np.median([x["bellman_residual"] for x in runs]))
+        else:
+            row["successes"] = sum(x["success"] for x in runs)
+        rows.append(row)
+    order = {"grid": 0, "global": 1, "local": 2, "learning": 3}
+
+    def value(label):  # d or factor, for a numeric order within a method
+        numbers = re.findall(r"[0-9.]+(?:e-?[0-9]+)?", label)
+        return float(numbers[-1]) if numbers else 0.0
+
+    return sorted(rows, key=lambda r: (r["n_trajectories"], order[r["method"].split()[0]], value(r["method"])))
+
+
+def plot_heuristic(mc_rows, pend_rows, axes=None):
+    """Success of each initialisation: mountain car (share of starts) and pendulum (runs of 10)."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    sizes = sorted({r["n_trajectories"] for r in mc_rows})
+    labels = list(dict.fromkeys(r["method"] for r in mc_rows))
+    width = 0.8 / len(sizes)
+    for i, size in enumerate(sizes):
+        by = {r["method"]: r for r in mc_rows if r["n_trajectories"] == size}
+        x = np.arange(len(labels)) + (i - (len(sizes) - 1) / 2) * width
+        axes[0].bar(x, [by[m]["success"] if m in by else np.nan for m in labels], width, label=f"{size} trajectories")
+    axes[0].set_xticks(np.arange(len(labels)), labels, rotation=40, ha="right")
+    axes[0].set(ylabel="share of starts reaching the goal", title="mountain car", ylim=(0, 1.05))
+    axes[0].legend()
+    plabels = [r["method"] for r in pend_rows]
+    axes[1].bar(np.arange(len(plabels)), [r["successes"] for r in pend_rows], 0.6, color="C2")
+    axes[1].set_xticks(np.arange(len(plabels)), plabels, rotation=40, ha="right")
+    axes[1].set(ylabel="successful runs of 10", title=f"pendulum, {pend_rows[0]['n_trajectories']} trajectories", ylim=(0, 10.5))
+    return axes
 
 
 def markdown(rows: list[dict], columns: list[str] | None = None, digits: int = 3) -> str:
@@ -260,6 +326,22 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
     t2 = load_records("table2", results_dir)
     if t2:
         save_table("table2", table2_rows(t2))
+    heur_mc = load_records("d_heuristic_mountain_car", results_dir) + load_records("d_heuristic_mountain_car_learning", results_dir)
+    heur_pend = load_records("d_heuristic_pendulum", results_dir)
+    if heur_mc and heur_pend:
+        sizes = {r["setting"]["n_trajectories"] for r in heur_mc}
+        mc_rows = heuristic_rows(heur_mc, load_records("mountain_car_constant_D", results_dir), sizes)
+        pend_rows = heuristic_rows(heur_pend)
+        save_table("d_heuristic_mountain_car", mc_rows)
+        save_table("d_heuristic_pendulum", pend_rows)
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+        plot_heuristic(mc_rows, pend_rows, axes)
+        fig.tight_layout()
+        for suffix in (".png", ".pdf"):
+            path = out / f"d_heuristic{suffix}"
+            fig.savefig(path, metadata={"CreationDate": None} if suffix == ".pdf" else None)
+            written.append(path)
+        plt.close(fig)
     for name, (experiment, parameter, criterion, title) in FIGURES.items():
         records = load_records(experiment, results_dir)
         if not records:
@@ -296,9 +378,12 @@ def readme_block(results_dir=None) -> str:
                   markdown(table2_rows(t2), ["n_noise", "average_length", "sd", "runs", "paper", "rfs_per_action"], digits=4), ""]
     figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in FIGURES.items()
             if load_records(FIGURES[name][0], results_dir)]
+    if load_records("d_heuristic_pendulum", results_dir):
+        figs.append("![D-initialisation heuristic](paper_figures/d_heuristic.png)")
     if figs:
         parts += ["**Figures 1 to 4** (mountain car; E[n] with the share of successful starts in "
-                  "`notebooks/02_mountain_car_figures.ipynb`):", "", " ".join(figs), ""]
+                  "`notebooks/02_mountain_car_figures.ipynb`) and the D-initialisation heuristic of "
+                  "section VI (`notebooks/04_d_initialisation_heuristic.ipynb`):", "", " ".join(figs), ""]
     return "\n".join(parts)
 
 

@@ -72,3 +72,27 @@ def test_table1_run_is_reproducible():
 def test_mountain_car_run_reports_the_criteria():
     res = paper.run_mountain_car({"d": 25.0, "n_trajectories": 10}, np.random.default_rng(0))
     assert 0.0 <= res["success"] <= 1.0 and res["bellman_residual"] >= 0 and res["iterations"] == paper.MC_MAX_ITERATIONS
+
+
+@pytest.mark.parametrize("setting", [
+    {"problem": "mountain_car", "method": "local", "factor": 3.0, "n_trajectories": 10},
+    {"problem": "mountain_car", "method": "learning_local_nearest", "factor": 3.0, "n_trajectories": 10},
+    {"problem": "pendulum", "method": "global", "factor": 1.5, "n_trajectories": 20},
+    {"problem": "pendulum", "method": "grid", "d": 25.0, "n_trajectories": 20},
+])
+def test_heuristic_runs_report_their_problem_criteria(setting):
+    res = paper.run_heuristic(setting, np.random.default_rng(0))
+    keys = {"E[n]", "success", "bellman_residual"} if setting["problem"] == "mountain_car" else {"success", "length_bound"}
+    assert keys <= set(res) and len(res["n_rfs"]) == 3
+
+
+def test_the_grid_records_are_unchanged_by_the_shared_run_code():
+    """run_table1 and run_mountain_car reproduce records made before they shared code."""
+    for exp, fn, setting in [("table1", paper.run_table1, {"variant": "constant_D", "n_trajectories": 50}),
+                             ("mountain_car_constant_D", paper.run_mountain_car, {"d": 5.0, "n_trajectories": 10})]:
+        path = runner.DEFAULT_RESULTS / exp / runner.setting_key(setting) / "run_000.json"
+        if not path.exists():
+            pytest.skip("committed records not present")
+        rec = json.loads(path.read_text())
+        new = fn(setting, np.random.default_rng(runner.seed_sequence(exp, setting, 0)))
+        assert json.loads(json.dumps(new)) == rec["result"]

@@ -58,3 +58,14 @@ def test_readme_results_block_is_rewritten(tmp_path):
     assert "old numbers" not in text and "| constant_D | 50 | 2 | 3 | 0 |" in text
     assert text.startswith("intro\n") and text.endswith("outro\n") and "figure1.png" in text
     assert not report.update_readme(tmp_path / "missing.md", tmp_path / "results")
+
+
+def test_heuristic_rows_put_the_grid_beside_the_heuristic(tmp_path):
+    for r in range(2):
+        write(tmp_path, "d_heuristic_pendulum", {"problem": "pendulum", "method": "local", "factor": 1.5,
+                                                 "n_trajectories": 200}, r, {"success": True, "n_rfs": [5, 5, 5]})
+        for d in (5.0, 25.0):
+            write(tmp_path, "d_heuristic_pendulum", {"problem": "pendulum", "method": "grid", "d": d,
+                                                     "n_trajectories": 200}, r, {"success": r == 0, "n_rfs": [3, 3, 3]})
+    rows = report.heuristic_rows(report.load_records("d_heuristic_pendulum", tmp_path))
+    assert [(r["method"], r["successes"]) for r in rows] == [("grid d = 5", 1), ("grid d = 25", 1), ("local (x1.5)", 2)]

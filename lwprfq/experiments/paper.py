@@ -75,11 +75,17 @@ def _n_rfs(learner) -> list[int]:
 
 def run_table1(setting: dict, rng: np.random.Generator) -> dict:
     """One Table I run: does a greedy policy balance 3000 steps within 200 iterations?"""
+    return _balance_run(setting, rng, lambda data: make_learner(
+        setting["variant"], setting.get("d", TABLE1_D), setting.get("penalty", TABLE1_PENALTY), TABLE1_MAX_ITERATIONS))
+
+
+def _balance_run(setting: dict, rng: np.random.Generator, build) -> dict:
+    """The Table I protocol with the learner ``build(data)`` returns."""
     env = InvertedPendulum()
     data = random_trajectories(env, setting["n_trajectories"], TABLE1_MAX_STEPS, rng=rng)
     starts = env.sample_starts(TABLE1_EVAL_STARTS, rng)
     eval_seed = int(rng.integers(2**63))
-    learner = make_learner(setting["variant"], setting.get("d", TABLE1_D), setting.get("penalty", TABLE1_PENALTY), TABLE1_MAX_ITERATIONS)
+    learner = build(data)
 
     def check(iteration, q):
         res = average_length(env, q.greedy_action, starts, TABLE1_MAX_STEPS, stop_at_first_fall=True,
@@ -108,6 +114,13 @@ def table1(variants=TABLE1_VARIANTS, sizes=TABLE1_SIZES, n_runs=TABLE1_RUNS, n_j
 
 def run_mountain_car(setting: dict, rng: np.random.Generator) -> dict:
     """One mountain-car run: E[n], success and the Bellman residual of the result."""
+    variant = "learning_D" if "penalty" in setting else "constant_D"
+    return _goal_run(setting, rng, lambda data: make_learner(
+        variant, setting.get("d", MC_LEARNING_D), setting.get("penalty", 0.0), MC_MAX_ITERATIONS))
+
+
+def _goal_run(setting: dict, rng: np.random.Generator, build) -> dict:
+    """The mountain-car protocol of figures 1 to 4 with the learner ``build(data)`` returns."""
     env = MountainCar()
     data = random_trajectories(env, setting["n_trajectories"], MC_TRAIN_STEPS, rng=rng)
     starts = env.sample_starts(MC_EVAL_STARTS, rng)
@@ -115,8 +128,7 @@ def run_mountain_car(setting: dict, rng: np.random.Generator) -> dict:
     other = random_trajectories(env, MC_BR_TRAJECTORIES, MC_TRAIN_STEPS, rng=rng)
     br_states = other.states[rng.choice(len(other), MC_BR_PAIRS, replace=len(other) < MC_BR_PAIRS)]
     br_actions = rng.integers(0, env.n_actions, MC_BR_PAIRS)
-    variant = "learning_D" if "penalty" in setting else "constant_D"
-    learner = make_learner(variant, setting.get("d", MC_LEARNING_D), setting.get("penalty", 0.0), MC_MAX_ITERATIONS)
+    learner = build(data)
     learner.fit(data)
     res = steps_to_goal(env, learner.greedy_action, starts, MC_EVAL_STEPS)
     zero = lambda s: np.zeros((len(s), env.n_actions))  # noqa: E731
@@ -163,3 +175,57 @@ def run_table2(setting: dict, rng: np.random.Generator) -> dict:
 def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS, n_jobs=2, results_dir=None, progress=None):
     settings = [{"n_noise": k} for k in noise]
     return run_tasks("table2", run_table2, settings, n_runs, results_dir, n_jobs, progress)
+
+
+# ----------------------------------------------------------------------------
+# The D-initialisation heuristic of section VI (proposed, never measured)
+
+HEUR_FACTORS = (1.5, 3.0, 6.0)  # [choice] field radius at w_gen / mean step; 1.5 = "slightly larger"
+HEUR_MODES = ("global", "local")  # [paper] one metric per run, or one per new field
+HEUR_MC_SIZES = (50, 200)  # [choice]
+HEUR_MC_RUNS = 8  # as figure 1
+HEUR_LEARNING_FACTOR = 3.0  # [choice]
+HEUR_LEARNING_RUNS = 2  # as figure 2
+HEUR_MC_PENALTY = 1e-6  # [choice] the stable penalty of figure 2
+HEUR_PENDULUM_SIZE = 200  # [choice] the largest size of Table I
+HEUR_PENDULUM_D = (1.0, 5.0, 25.0)  # [choice] the constant-d grid, as for mountain car
+HEUR_PENDULUM_RUNS = 10  # as Table I
+
+
+def _heuristic_learner(setting: dict, data, max_iterations: int, penalty: float):
+    from ..heuristics import SectionVI
+
+    method = setting["method"]
+    if method == "grid":
+        return make_learner("constant_D", setting["d"], 0.0, max_iterations)
+    learning = method == "learning_local_nearest"
+    init = SectionVI(data, "local" if learning else method, nearest_after_first=learning, factor=setting["factor"])
+    regressor = LWPRRegressor(d=MC_LEARNING_D, update_D=learning, penalty=penalty)
+    learner = FittedQ(regressor, gamma=GAMMA, max_iterations=max_iterations, init_D_rows=init)
+    return learner
+
+
+def run_heuristic(setting: dict, rng: np.random.Generator) -> dict:
+    """One run of the heuristic on mountain car (figures' criteria) or the pendulum (Table I's)."""
+    if setting["problem"] == "mountain_car":
+        return _goal_run(setting, rng, lambda data: _heuristic_learner(setting, data, MC_MAX_ITERATIONS, HEUR_MC_PENALTY))
+    return _balance_run(setting, rng, lambda data: _heuristic_learner(setting, data, TABLE1_MAX_ITERATIONS, TABLE1_PENALTY))
+
+
+def d_heuristic(factors=HEUR_FACTORS, modes=HEUR_MODES, mc_sizes=HEUR_MC_SIZES, n_jobs=2, results_dir=None, progress=None):
+    """The heuristic against the constant-d grid (whose mountain-car runs are figure 1's)."""
+    mc = [{"problem": "mountain_car", "method": m, "factor": f, "n_trajectories": n}
+          for m in modes for f in factors for n in mc_sizes]
+    mc_learning = [{"problem": "mountain_car", "method": "learning_local_nearest", "factor": HEUR_LEARNING_FACTOR,
+                    "n_trajectories": n} for n in mc_sizes]
+    pend = [{"problem": "pendulum", "method": m, "factor": f, "n_trajectories": HEUR_PENDULUM_SIZE}
+            for m in modes for f in factors]
+    pend += [{"problem": "pendulum", "method": "learning_local_nearest", "factor": HEUR_LEARNING_FACTOR,
+              "n_trajectories": HEUR_PENDULUM_SIZE}]
+    pend += [{"problem": "pendulum", "method": "grid", "d": d, "n_trajectories": HEUR_PENDULUM_SIZE}
+             for d in HEUR_PENDULUM_D]
+    records = run_tasks("d_heuristic_mountain_car", run_heuristic, mc, HEUR_MC_RUNS, results_dir, n_jobs, progress)
+    records += run_tasks("d_heuristic_mountain_car_learning", run_heuristic, mc_learning, HEUR_LEARNING_RUNS,
+                         results_dir, n_jobs, progress)
+    records += run_tasks("d_heuristic_pendulum", run_heuristic, pend, HEUR_PENDULUM_RUNS, results_dir, n_jobs, progress)
+    return records
