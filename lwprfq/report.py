@@ -320,6 +320,14 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
             path.write_text(text)
             written.append(path)
 
+    def save_figure(fig, name):
+        fig.tight_layout()
+        for suffix in (".png", ".pdf"):
+            path = out / f"{name}{suffix}"
+            fig.savefig(path, metadata={"CreationDate": None} if suffix == ".pdf" else None)
+            written.append(path)
+        plt.close(fig)
+
     t1 = load_records("table1", results_dir)
     if t1:
         save_table("table1", table1_rows(t1))
@@ -336,12 +344,7 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         save_table("d_heuristic_pendulum", pend_rows)
         fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
         plot_heuristic(mc_rows, pend_rows, axes)
-        fig.tight_layout()
-        for suffix in (".png", ".pdf"):
-            path = out / f"d_heuristic{suffix}"
-            fig.savefig(path, metadata={"CreationDate": None} if suffix == ".pdf" else None)
-            written.append(path)
-        plt.close(fig)
+        save_figure(fig, "d_heuristic")
     for name, (experiment, parameter, criterion, title) in FIGURES.items():
         records = load_records(experiment, results_dir)
         if not records:
@@ -351,12 +354,7 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
             save_table(experiment, rows)
         fig, ax = plt.subplots()
         plot_mountain_car(rows, parameter, criterion, ax, title)
-        fig.tight_layout()
-        for suffix in (".png", ".pdf"):
-            path = out / f"{name}{suffix}"
-            fig.savefig(path, metadata={"CreationDate": None} if suffix == ".pdf" else None)
-            written.append(path)
-        plt.close(fig)
+        save_figure(fig, name)
     return written
 
 
