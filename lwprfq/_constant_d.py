@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from .lwpr import LWPR
+from .lwpr.model import is_plain
 from .lwpr import _kernels as K
 from .lwpr import _layout as L
 
@@ -49,7 +50,7 @@ class ConstantDPlan:
         self.par, self.init = checked["par"], checked["init"]
         rows = model._check_rows(init_D_rows, self.X)
         self.row_D = checked["no_rows"] if rows is None else rows
-        (self.birth, self.template, self.death, self.final_slot, self.n_final, self.n_pruned,
+        (self.birth, self.template, self.final_slot, self.n_final, self.n_pruned,
          self.upd_start, self.upd_sample, self.upd_w, self.trusted,
          self.field_D) = _structure(self.X, self.par, self.init, self.row_D)
         self.n_fields = self.birth.shape[0]
@@ -106,15 +107,7 @@ class PredictionCache:
 
 def applies(model) -> bool:
     """Whether a freshly built regressor can use the plan."""
-    if type(model) is not LWPR:
-        return False
-    p = model.get_params()
-    return (
-        not p["update_D"]
-        and p["n_out"] in (None, 1)
-        and np.all(np.asarray(p["norm_in"]) == 1.0)
-        and np.all(np.asarray(p["norm_out"]) == 1.0)
-    )
+    return is_plain(model) and not model.update_D
 
 
 @K.jit
@@ -135,7 +128,6 @@ def _structure(X, par, init, row_D):
     cap = 16
     birth = np.empty(n, dtype=np.int64)  # at most one field per sample
     template = np.empty(n, dtype=np.int64)
-    death = np.full(n, n, dtype=np.int64)
     n_data = np.empty(n)
     lam = np.empty(n)
     trust = np.zeros(n, dtype=np.bool_)
@@ -207,7 +199,6 @@ def _structure(X, par, init, row_D):
                 tr_max += field_D[slot_id[i_max], i]
                 tr_sec += field_D[slot_id[i_sec], i]
             victim = i_max if tr_max < tr_sec else i_sec
-            death[slot_id[victim]] = row
             slot_id[victim] = slot_id[n_slots - 1]
             n_slots -= 1
             n_pruned += 1
@@ -221,7 +212,7 @@ def _structure(X, par, init, row_D):
     counts = np.bincount(ent_id[:n_ent], minlength=n_ids)
     upd_start = np.zeros(n_ids + 1, dtype=np.int64)
     upd_start[1:] = np.cumsum(counts)
-    return (birth[:n_ids].copy(), template[:n_ids].copy(), death[:n_ids].copy(), final_slot, n_slots, n_pruned,
+    return (birth[:n_ids].copy(), template[:n_ids].copy(), final_slot, n_slots, n_pruned,
             upd_start, upd_sample, upd_w, trust[:n_ids].copy(), field_D[:n_ids].copy())
 
 

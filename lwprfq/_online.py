@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lwpr import LWPR
+from .lwpr.model import is_plain
 from .lwpr import _kernels as K
 from .lwpr import _layout as L
 
@@ -20,18 +20,13 @@ CUTOFF = 0.001  # LWPR.predict's default
 
 def compiled_pass_applies(models) -> bool:
     """True for LWPR models of one output, one parameter set, unit normalisation."""
-    if not models or not all(type(m) is LWPR for m in models):
+    if not models or not all(is_plain(m) for m in models):
         return False
     first = models[0].get_params()
-    for m in models:
-        params = m.get_params()
-        if params.keys() != first.keys() or any(
-            not np.array_equal(np.asarray(params[k]), np.asarray(first[k])) for k in first
-        ):
-            return False
-        if params["n_out"] not in (None, 1) or np.any(np.asarray(params["norm_in"]) != 1.0) or np.any(np.asarray(params["norm_out"]) != 1.0):
-            return False
-    return True
+    return all(
+        all(np.array_equal(np.asarray(v), np.asarray(first[k])) for k, v in m.get_params().items())
+        for m in models
+    )
 
 
 def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:

@@ -617,6 +617,22 @@ class LWPR:
 _PARAM_NAMES = frozenset(LWPR._param_names())
 
 
+def is_plain(model) -> bool:
+    """An LWPR itself (no subclass) with one output and unit normalisation.
+
+    The compiled Fitted-Q paths (the on-line pass, the constant-D structure
+    cache) drive such models' stores directly.
+    """
+    if type(model) is not LWPR:
+        return False
+    p = model.get_params()
+    return (
+        p["n_out"] in (None, 1)
+        and bool(np.all(np.asarray(p["norm_in"]) == 1.0))
+        and bool(np.all(np.asarray(p["norm_out"]) == 1.0))
+    )
+
+
 def _same(a, b) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return np.array_equal(np.asarray(a), np.asarray(b))
