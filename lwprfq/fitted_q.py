@@ -31,10 +31,18 @@ class Iteration:
 
 
 class _QBase:
-    """Shared parts: parameters, normalisation, Q evaluation, stopping."""
+    """Shared parts: parameters, normalisation, Q evaluation, stopping.
+
+    A subclass sets its fitted state (``_fitted_attribute``) and
+    ``n_actions_``/``state_dim_`` in ``fit``, and computes Q on normalised
+    states in ``_q_normalised``; the rest -- checks, greedy policy, the
+    iteration history and the stopping rules -- is shared.
+    """
+
+    _fitted_attribute = "models_"
 
     def __init__(self, regressor=None, *, gamma=0.95, max_iterations=200, tol=None, normalize=True,
-                 cache_structure=True, init_D_rows=None):
+                 cache_structure=True, init_D_rows=None, action_input=False):
         self.regressor = regressor
         self.gamma = gamma
         self.max_iterations = max_iterations
@@ -42,6 +50,7 @@ class _QBase:
         self.normalize = normalize
         self.cache_structure = cache_structure
         self.init_D_rows = init_D_rows
+        self.action_input = action_input
 
     def _check(self, transitions) -> Transitions:
         if not isinstance(transitions, Transitions):
@@ -72,6 +81,9 @@ class _QBase:
         return (np.asarray(states, dtype=np.float64) - self.mean_) / self.scale_
 
     def _q_normalised(self, Sn: np.ndarray) -> np.ndarray:
+        if self.action_input:
+            (model,) = self.models_
+            return model.predict(_with_actions(Sn, self.n_actions_)).reshape(self.n_actions_, -1).T
         out = np.zeros((Sn.shape[0], self.n_actions_))
         for a, model in enumerate(self.models_):
             if model is not None:
@@ -83,7 +95,7 @@ class _QBase:
 
     def q_values(self, states) -> np.ndarray:
         """Q(s, a) for every row of ``states`` and every action: (n, n_actions)."""
-        if not hasattr(self, "models_"):
+        if not hasattr(self, self._fitted_attribute):
             raise not_fitted(f"This {type(self).__name__} has not been fitted yet; call fit first")
         S = np.asarray(states, dtype=np.float64)
         if S.ndim != 2 or S.shape[1] != self.state_dim_:
@@ -101,8 +113,9 @@ class _QBase:
 
     def _after_iteration(self, it, delta, seconds, callback) -> bool:
         """Record the iteration; True when a stopping rule fires."""
-        n_rfs = tuple(m.n_rfs if isinstance(m, LWPR) and hasattr(m, "n_in_") else 0 for m in self.models_)
-        record = Iteration(it, float(delta), n_rfs if any(isinstance(m, LWPR) for m in self.models_) else (), seconds)
+        models = getattr(self, "models_", ())
+        n_rfs = tuple(m.n_rfs if isinstance(m, LWPR) and hasattr(m, "n_in_") else 0 for m in models)
+        record = Iteration(it, float(delta), n_rfs if any(isinstance(m, LWPR) for m in models) else (), seconds)
         self.history_.append(record)
         self.n_iterations_ = it
         stop = False
@@ -155,12 +168,20 @@ class FittedQ(_QBase):
         model of the last iteration, None at the first).  This is how the
         D-initialisation heuristic of section VI plugs in (see
         :mod:`lwprfq.heuristics`).  With a constant D it is asked once.
+    action_input : bool
+        Learn one regressor on (state, action index) pairs instead of one
+        per action -- the action as an input, as Ernst et al. (2005) do with
+        trees (see :mod:`lwprfq.baselines`); the factory is asked for
+        ``state_dim + 1`` inputs.  The index is the input: for tree methods,
+        which only compare inputs with thresholds, it is as good as the
+        action's value whenever values are ordered like their indices.
 
     Attributes
     ----------
     models_ : list
         The per-action regressors of the last iteration (None for an action
-        absent from the data: its Q is 0).
+        absent from the data: its Q is 0); with ``action_input`` the one
+        joint regressor.
     history_ : list of :class:`Iteration`
     n_iterations_ : int
     stopped_by_ : {"max_iterations", "tol", "callback"}
@@ -194,7 +215,10 @@ class FittedQ(_QBase):
         for it in range(1, self.max_iterations + 1):
             t0 = t_setup if it == 1 else time.perf_counter()  # the first iteration pays for the structure
             targets = T.rewards + bootstrap * q[at_next].max(axis=1)
-            if fit_predict is not None:
+            if self.action_input:
+                self.models_ = [factory(T.state_dim + 1).fit(np.column_stack([S, T.actions]), targets)]
+                q_new = self._q_normalised(distinct)
+            elif fit_predict is not None:
                 self.models_, q_new = fit_predict(targets)
             else:
                 self.models_ = [self._fit_one(factory, it, a, S[r], targets[r]) if r.size else None
@@ -225,7 +249,7 @@ class FittedQ(_QBase):
         """
         from . import _constant_d
 
-        if not self.cache_structure or not _constant_d.applies(factory(n_in)):
+        if self.action_input or not self.cache_structure or not _constant_d.applies(factory(n_in)):
             return None
         metric = self.init_D_rows
         plans = [_constant_d.ConstantDPlan(factory, S[r], None if metric is None else metric(1, a, S[r], None))
@@ -259,6 +283,8 @@ class OnlineFittedQ(_QBase):
 
     def fit(self, transitions: Transitions, callback=None) -> "OnlineFittedQ":
         T = self._check(transitions)
+        if self.action_input:
+            raise ValueError("OnlineFittedQ learns one model per action; action_input=True is not supported")
         factory = self._factory()
         self._set_normalisation(T)
         S = self._normalise(T.states)
@@ -286,3 +312,9 @@ class OnlineFittedQ(_QBase):
         for s, a, r, s2, term in zip(S, A, R, S2, terminal):
             target = r if term else r + self.gamma * self._q_normalised(s2[None, :])[0].max()
             self.models_[a].update(s, target)
+
+
+def _with_actions(S: np.ndarray, n_actions: int) -> np.ndarray:
+    """Every row of ``S`` with every action index appended: action-major, (n_actions * n, d + 1)."""
+    n = S.shape[0]
+    return np.column_stack([np.tile(S, (n_actions, 1)), np.repeat(np.arange(n_actions, dtype=np.float64), n)])

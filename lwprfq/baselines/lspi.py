@@ -1,0 +1,194 @@
+"""Least-squares policy iteration (Lagoudakis & Parr 2003, reference [5]).
+
+LSPI evaluates the current greedy policy with LSTDQ on a fixed set of
+transitions -- the linear system ``A w = b`` with
+
+    A = sum_i phi(s_i, a_i) (phi(s_i, a_i) - gamma phi(s'_i, pi(s'_i)))^T,
+    b = sum_i phi(s_i, a_i) r_i,
+
+the second term dropped on terminal transitions -- and makes the policy
+greedy in ``Q(s, a) = phi(s, a)^T w``, until the weights stop changing.
+The features are Gaussian radial basis functions, one block per action
+(:class:`GaussianRBF`); :func:`pendulum_features` are those of their
+inverted-pendulum experiment.
+
+Choices of ours, where the paper of LSPI does not fix one: the first
+policy evaluated is the uniformly random one, in expectation (``phi(s',
+pi)`` is the mean over actions), so no tie-break decides it; the system is
+solved exactly, falling back to least squares (the minimum-norm solution)
+when ``A`` is singular, as with features that the data never excite.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .._validation import check_number
+from ..fitted_q import _QBase
+
+
+class GaussianRBF:
+    """Gaussian RBF features of (state, action): a constant and one bump per centre, per action.
+
+    ``basis(S)`` is ``[1, exp(-sum_j ((s_j - mu_ij) / sigma_j)^2 / 2) for each centre mu_i]``;
+    the feature vector of (s, a) holds it in the block of action ``a`` and
+    zeros elsewhere, so ``Q(s, a) = basis(s) @ W[a]``.
+
+    Parameters
+    ----------
+    centres : array (n_centres, state_dim)
+    sigma : float or array (state_dim,)
+        The width, per state dimension if an array.
+    """
+
+    def __init__(self, centres, sigma=1.0):
+        self.centres = np.atleast_2d(np.asarray(centres, dtype=np.float64))
+        self.sigma = np.broadcast_to(np.asarray(sigma, dtype=np.float64), self.centres.shape[1:]).copy()
+        if not (self.sigma > 0).all():
+            raise ValueError(f"sigma must be positive, got {sigma!r}")
+
+    @classmethod
+    def grid(cls, axes, sigma=1.0) -> "GaussianRBF":
+        """Centres on the Cartesian product of the 1-D ``axes`` (the first varying slowest)."""
+        mesh = np.meshgrid(*[np.asarray(a, dtype=np.float64) for a in axes], indexing="ij")
+        return cls(np.column_stack([m.ravel() for m in mesh]), sigma)
+
+    @property
+    def state_dim(self) -> int:
+        return self.centres.shape[1]
+
+    @property
+    def n_basis(self) -> int:
+        return self.centres.shape[0] + 1
+
+    def basis(self, S) -> np.ndarray:
+        """(n, n_basis): the per-action block of features of each state."""
+        S = np.asarray(S, dtype=np.float64)
+        z = (S[:, None, :] - self.centres[None, :, :]) / self.sigma
+        return np.column_stack([np.ones(S.shape[0]), np.exp(-0.5 * np.einsum("nkj,nkj->nk", z, z))])
+
+    def __repr__(self) -> str:
+        return f"GaussianRBF({self.centres.shape[0]} centres in {self.state_dim}-D)"
+
+
+def pendulum_features(n_noise: int = 0) -> GaussianRBF:
+    """LSPI's pendulum features: a 3 x 3 grid over angle {-pi/4, 0, pi/4} and speed {-1, 0, 1}, sigma = 1.
+
+    With ``n_noise`` irrelevant dimensions (Table II's problems, uniform in
+    [-1, 1]) the grid is extended to them by 3 centres {-1/2, 0, 1/2} each
+    -- a feature designer who does not know which inputs matter treats all
+    alike -- so the block grows to ``1 + 3^(2 + n_noise)`` features.
+    """
+    axes = [(-np.pi / 4, 0.0, np.pi / 4), (-1.0, 0.0, 1.0)] + [(-0.5, 0.0, 0.5)] * n_noise
+    return GaussianRBF.grid(axes, 1.0)
+
+
+def box_features(low, high, n_per_dim: int) -> GaussianRBF:
+    """The same recipe on a bounded state box: ``n_per_dim`` evenly spaced centres per dimension, sigma = spacing."""
+    low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
+    axes = [np.linspace(lo, hi, n_per_dim) for lo, hi in zip(low, high)]
+    return GaussianRBF.grid(axes, (high - low) / (n_per_dim - 1))
+
+
+class LSPI(_QBase):
+    """Least-squares policy iteration with LSTDQ on fixed transitions.
+
+    Parameters
+    ----------
+    features : GaussianRBF (or anything with ``basis(S)`` and ``n_basis``)
+    gamma : float in [0, 1)
+    max_iterations : int
+        Policy iterations at most.
+    tol : float
+        Stop when the largest change of a weight falls below it.
+
+    Attributes
+    ----------
+    weights_ : array (n_actions, n_basis)
+    history_, n_iterations_, stopped_by_ : as for :class:`~lwprfq.FittedQ`,
+        an iteration being one policy evaluation and improvement.
+    """
+
+    _fitted_attribute = "weights_"
+
+    def __init__(self, features, *, gamma=0.95, max_iterations=20, tol=1e-5):
+        self.features = features
+        self.gamma = gamma
+        self.max_iterations = max_iterations
+        self.tol = tol
+        self.normalize = False  # features are defined in the problem's own units
+
+    def fit(self, transitions, callback=None) -> "LSPI":
+        """Run LSPI; ``callback(iteration, lspi)`` as for :meth:`FittedQ.fit`."""
+        T = self._check(transitions)
+        check_number(self.tol, "tol", low=0.0)
+        if T.state_dim != self.features.state_dim:
+            raise ValueError(f"features are for {self.features.state_dim}-D states, transitions have {T.state_dim}")
+        self._set_normalisation(T)
+        F, F2 = self.features.basis(T.states), self.features.basis(T.next_states)
+        m, k = T.n_actions, self.features.n_basis
+        A_fixed, b = _fixed_part(F, T.actions, T.rewards, m)
+        discount = self.gamma * (~T.terminal)
+        next_policy = np.full((len(T), m), 1.0 / m)  # the uniformly random policy first
+        W = np.zeros((m, k))
+        self.history_, self.stopped_by_ = [], None
+        for it in range(1, self.max_iterations + 1):
+            t0 = time.perf_counter()
+            A = A_fixed - _discounted_part(F, F2 * discount[:, None], T.actions, next_policy)
+            W_new = _solve(A, b).reshape(m, k)
+            delta, W = float(np.abs(W_new - W).max()), W_new
+            self.weights_ = W
+            greedy = np.argmax(F2 @ W.T, axis=1)
+            next_policy = np.eye(m)[greedy]
+            if self._after_iteration(it, delta, time.perf_counter() - t0, callback):
+                break
+        return self
+
+    def _q_normalised(self, S) -> np.ndarray:
+        return self.features.basis(S) @ self.weights_.T
+
+
+def _fixed_part(F, actions, rewards, m):
+    """The policy-independent terms: block-diagonal sum phi phi^T and b."""
+    k = F.shape[1]
+    A = np.zeros((m * k, m * k))
+    b = np.zeros(m * k)
+    for a in range(m):
+        Fa = F[actions == a]
+        A[a * k:(a + 1) * k, a * k:(a + 1) * k] = Fa.T @ Fa
+        b[a * k:(a + 1) * k] = Fa.T @ rewards[actions == a]
+    return A, b
+
+
+def _discounted_part(F, G, actions, next_policy):
+    """sum_i phi(s_i, a_i) gamma phi(s'_i, pi)^T, with pi(s'_i) a distribution over actions.
+
+    A greedy policy is one-hot: each sample then adds to one block only,
+    so the work is one pass over the samples whatever the number of actions.
+    """
+    m, k = next_policy.shape[1], F.shape[1]
+    out = np.zeros((m * k, m * k))
+    one_hot = np.isin(next_policy, (0.0, 1.0)).all()
+    for a in range(m):
+        rows = actions == a
+        Fa, Ga, Pa = F[rows], G[rows], next_policy[rows]
+        for a2 in range(m):
+            if one_hot:
+                sel = Pa[:, a2] == 1.0
+                block = Fa[sel].T @ Ga[sel]
+            else:
+                block = Fa.T @ (Ga * Pa[:, a2:a2 + 1])
+            out[a * k:(a + 1) * k, a2 * k:(a2 + 1) * k] = block
+    return out
+
+
+def _solve(A, b):
+    try:
+        w = np.linalg.solve(A, b)
+        if np.isfinite(w).all():
+            return w
+    except np.linalg.LinAlgError:
+        pass
+    return np.linalg.lstsq(A, b, rcond=None)[0]
