@@ -16,7 +16,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m lwprfq", description="Fitted-Q iteration with LWPR")
     sub = parser.add_subparsers(dest="command", required=True)
     bench = sub.add_parser("bench", help="LWPR accuracy and throughput, Fitted-Q timings")
-    bench.add_argument("tasks", nargs="*", help="LWPR tasks, or fitted_q (default: all)")
+    bench.add_argument("tasks", nargs="*", help="LWPR tasks, fitted_q, trees or trees_iterations (default: all "
+                       "but trees_iterations, which runs minutes of Fitted-Q)")
     bench.add_argument("--seeds", type=int, default=5, help="number of seeds (default 5)")
     for name, text in (("reproduce", "run the experiments (resuming), then write the figures"),
                        ("figures", "write tables and figures from the records")):
@@ -30,11 +31,18 @@ def main(argv=None) -> int:
     if args.command == "bench":
         from . import bench as b
 
-        lwpr_tasks = [t for t in args.tasks if t != "fitted_q"]
+        others = ("fitted_q", "trees", "trees_iterations")
+        lwpr_tasks = [t for t in args.tasks if t not in others]
         if lwpr_tasks or not args.tasks:
             print(b.format_results(b.run(lwpr_tasks, range(args.seeds))))
         if "fitted_q" in args.tasks or not args.tasks:
             print(b.format_fitted_q(b.fitted_q_benchmark()))
+        if "trees" in args.tasks or not args.tasks:
+            print(b.format_trees(b.trees_benchmark()))
+        if "trees_iterations" in args.tasks:
+            from .report import markdown
+
+            print(markdown(b.trees_iterations(), digits=3))
         return 0
     if args.command == "reproduce":
         from .experiments import EXPERIMENTS

@@ -180,3 +180,70 @@ def format_fitted_q(result: dict) -> str:
         f"greedy evaluation of 500 starts x 2000 steps after 150 iterations: {r['eval_s']:.2f} s "
         f"(E[n] = {r['E[n]']:.1f}, success {100 * r['success']:.0f}%, RFs per action {r['n_rfs']})"
     )
+
+
+def trees_benchmark(seed: int = 0, n_trajectories: int = 100) -> dict:
+    """Tree-based Fitted-Q on mountain car: fitting, and prediction compiled vs scikit-learn's.
+
+    A forest is fitted to Q-like targets on ``n_trajectories`` random
+    trajectories with the action as an input; predictions are timed for one
+    iteration's batch (every distinct state with every action) and for the
+    small batches of a greedy evaluation (10 rows per call).
+    """
+    from .baselines import ExtraTrees, require_sklearn
+    from .envs import MountainCar
+    from .transitions import random_trajectories
+
+    rng = np.random.default_rng(seed)
+    T = random_trajectories(MountainCar(), n_trajectories, 200, rng=rng)
+    X = np.column_stack([T.states, T.actions])
+    y = 0.95 ** rng.integers(0, 150, len(T))  # discounted returns, as Fitted-Q's targets
+    factory = ExtraTrees(random_state=seed)
+    factory(3).fit(X[:50], y[:50]).predict(X[:5])  # load the compiled kernels
+    t0 = time.perf_counter()
+    forest = factory(3).fit(X, y)
+    fit_s = time.perf_counter() - t0
+    reference = require_sklearn()(50, max_features=None, random_state=0, n_jobs=1).fit(X, y)
+    batch = np.tile(X, (3, 1))
+    small = X[:10]
+
+    def per_call(fn, data, repeat):
+        t0 = time.perf_counter()
+        for _ in range(repeat):
+            fn(data)
+        return (time.perf_counter() - t0) / repeat
+
+    return {"n_samples": len(T), "n_nodes": forest.n_nodes_, "fit_s": fit_s,
+            "batch_rows": len(batch), "batch_s": per_call(forest.predict, batch, 3),
+            "batch_sklearn_s": per_call(reference.predict, batch, 1),
+            "small_us": 1e6 * per_call(forest.predict, small, 2000),
+            "small_sklearn_us": 1e6 * per_call(reference.predict, small, 50)}
+
+
+def format_trees(r: dict) -> str:
+    return (f"extra trees (50, K = all, n_min = 2) on {r['n_samples']} mountain-car samples: fit {r['fit_s']:.2f} s "
+            f"({r['n_nodes']} nodes); predict {r['batch_rows']} rows {r['batch_s']:.2f} s compiled vs "
+            f"{r['batch_sklearn_s']:.2f} s scikit-learn; 10 rows per call {r['small_us']:.0f} us vs "
+            f"{r['small_sklearn_us']:.0f} us")
+
+
+def trees_iterations(sizes=(20, 50), iterations=(50, 150)) -> list[dict]:
+    """Mountain car, tree-based Fitted-Q: run 0 of each size with each iteration count.
+
+    The measurement behind the baselines' 50 iterations (notebook 02).
+    """
+    from .experiments import baselines
+    from .experiments.runner import seed_sequence
+
+    rows = []
+    for n in sizes:
+        seed = seed_sequence("mountain_car_constant_D", {"d": 25.0, "n_trajectories": n}, 0)
+        for its in iterations:
+            old, baselines.TREES_MC_ITERATIONS = baselines.TREES_MC_ITERATIONS, its
+            try:
+                r = baselines.run_mountain_car({"method": "trees", "n_trajectories": n}, np.random.default_rng(seed))
+            finally:
+                baselines.TREES_MC_ITERATIONS = old
+            rows.append({"n_trajectories": n, "iterations": its, "E[n]": r["E[n]"], "success": r["success"],
+                         "bellman_residual": r["bellman_residual"]})
+    return rows

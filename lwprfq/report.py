@@ -222,7 +222,8 @@ def csv_text(rows: list[dict]) -> str:
     if not rows:
         return ""
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    columns = list(dict.fromkeys(k for r in rows for k in r))  # rows may differ, e.g. in their inputs
+    writer = csv.DictWriter(buf, fieldnames=columns, restval="")
     writer.writeheader()
     writer.writerows(rows)
     return buf.getvalue()
@@ -345,6 +346,9 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
         plot_heuristic(mc_rows, pend_rows, axes)
         save_figure(fig, "d_heuristic")
+    from .comparison import write_comparisons
+
+    write_comparisons(results_dir, save_table, save_figure)
     for name, (experiment, parameter, criterion, title) in FIGURES.items():
         records = load_records(experiment, results_dir)
         if not records:
@@ -374,6 +378,9 @@ def readme_block(results_dir=None) -> str:
     if t2:
         parts += ["**Table II** (pendulum with k noise problems; average balance time of 3000):", "",
                   markdown(table2_rows(t2), ["n_noise", "average_length", "sd", "runs", "paper", "rfs_per_action"], digits=4), ""]
+    from .comparison import readme_lines
+
+    parts += readme_lines(results_dir)
     figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in FIGURES.items()
             if load_records(FIGURES[name][0], results_dir)]
     if load_records("d_heuristic_pendulum", results_dir):

@@ -96,3 +96,13 @@ def test_the_grid_records_are_unchanged_by_the_shared_run_code():
         rec = json.loads(path.read_text())
         new = fn(setting, np.random.default_rng(runner.seed_sequence(exp, setting, 0)))
         assert json.loads(json.dumps(new)) == rec["result"]
+
+
+def test_baselines_run_on_the_data_of_the_lwpr_runs_they_sit_beside(tmp_path):
+    from lwprfq.experiments import baselines
+
+    lwpr = paper.table1(variants=("constant_D",), sizes=(50,), n_runs=2, results_dir=tmp_path, progress=False)
+    base = baselines.table1(methods=("lspi",), sizes=(50,), n_runs=2, results_dir=tmp_path, progress=False)
+    assert [r["seed"] for r in base] == [r["seed"] for r in lwpr]
+    assert [r["result"]["n_transitions"] for r in base] == [r["result"]["n_transitions"] for r in lwpr]
+    assert all(r["experiment"] == "table1_baselines" for r in base)

@@ -158,18 +158,35 @@ def mountain_car(d_values=MC_D, penalties=MC_PENALTIES, sizes=MC_SIZES, n_runs_c
 
 
 def run_table2(setting: dict, rng: np.random.Generator) -> dict:
-    """One Table II run: average balance time after 300 constant-D iterations."""
+    """One Table II run: average balance time after 300 constant-D iterations.
+
+    Also records, per action, which inputs the final models use (see
+    :mod:`lwprfq.relevance`): the paper's claim that only the relevant
+    dimensions are selected.
+    """
+    result, learner = _noise_run(setting, rng, lambda data: make_learner("constant_D", TABLE2_D, 0.0, TABLE2_ITERATIONS))
+    result["n_rfs"] = _n_rfs(learner)
+    result["relevance"] = [_relevance_record(m) for m in learner.models_]
+    return result
+
+
+def _noise_run(setting: dict, rng: np.random.Generator, build):
+    """The Table II protocol with the learner ``build(data)`` returns: (result, fitted learner)."""
     env = pendulum_with_noise(setting["n_noise"])
     data = random_trajectories(env, TABLE2_TRAJECTORIES, TABLE1_MAX_STEPS, rng=rng)
     starts = env.sample_starts(TABLE2_EVAL_STARTS, rng)
-    learner = make_learner("constant_D", TABLE2_D, 0.0, TABLE2_ITERATIONS).fit(data)
+    learner = build(data).fit(data)
     res = average_length(env, learner.greedy_action, starts, TABLE1_MAX_STEPS, rng=rng)
-    return {
-        "average_length": res.mean_length,
-        "n_transitions": len(data),
-        "iterations": learner.n_iterations_,
-        "n_rfs": _n_rfs(learner),
-    }
+    result = {"average_length": res.mean_length, "n_transitions": len(data), "iterations": learner.n_iterations_}
+    return result, learner
+
+
+def _relevance_record(model) -> dict:
+    from ..relevance import relevance
+
+    rel = relevance(model)
+    rounded = lambda a: np.round(a, 5).tolist()  # noqa: E731
+    return {"directions": rounded(rel.directions), "metric": rounded(rel.metric), "n_data": rounded(rel.n_data)}
 
 
 def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS, n_jobs=2, results_dir=None, progress=None):

@@ -45,13 +45,15 @@ class Task:
     experiment: str
     setting: tuple  #: sorted (name, value) pairs
     run: int
+    seed_of: tuple | None = None  #: (experiment, sorted setting) whose seed this task shares
 
     @property
     def key(self) -> str:
         return setting_key(dict(self.setting))
 
     def seed(self) -> np.random.SeedSequence:
-        return seed_sequence(self.experiment, dict(self.setting), self.run)
+        experiment, setting = self.seed_of or (self.experiment, self.setting)
+        return seed_sequence(experiment, dict(setting), self.run)
 
 
 def setting_key(setting: dict) -> str:
@@ -79,7 +81,8 @@ def _quiet() -> bool:
     return bool(os.environ.get("CI")) or bool(os.environ.get("LWPRFQ_QUIET"))
 
 
-def run_tasks(experiment: str, run_fn, settings: list[dict], n_runs: int, results_dir=None, n_jobs: int = 2, progress=None) -> list[dict]:
+def run_tasks(experiment: str, run_fn, settings: list[dict], n_runs: int, results_dir=None, n_jobs: int = 2,
+              progress=None, seed_of=None) -> list[dict]:
     """Run ``run_fn(setting, rng) -> dict`` for every setting and run; return all records.
 
     Parameters
@@ -93,9 +96,19 @@ def run_tasks(experiment: str, run_fn, settings: list[dict], n_runs: int, result
     progress : bool or None
         Show a progress bar; None shows one unless the ``CI`` or
         ``LWPRFQ_QUIET`` environment variable is set.
+    seed_of : callable, optional
+        ``seed_of(setting) -> (experiment, setting)``: run with the seeds of
+        that other experiment's setting, hence on the same data (how the
+        baselines share the transitions of the LWPR runs they sit beside).
     """
     results_dir = Path(results_dir) if results_dir is not None else default_results_dir()
-    tasks = [Task(experiment, tuple(sorted(s.items())), r) for s in settings for r in range(n_runs)]
+
+    def task(setting, run):
+        other = None if seed_of is None else seed_of(setting)
+        shared = None if other is None else (other[0], tuple(sorted(other[1].items())))
+        return Task(experiment, tuple(sorted(setting.items())), run, shared)
+
+    tasks = [task(s, r) for s in settings for r in range(n_runs)]
     todo = [t for t in tasks if not record_path(results_dir, t).exists()]
     if todo:
         show = (not _quiet()) if progress is None else progress

@@ -1,0 +1,230 @@
+"""LWPR beside the cited baselines, and the relevance of each input: tables and figures.
+
+Like :mod:`lwprfq.report`, this only reads records.  Wall times are the
+records' ``meta.seconds``: one run from drawing its data to its last
+evaluation, on one core of this project's machine.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from .report import PAPER_TABLE1, PAPER_TABLE2, VARIANT_NAMES, load_records, markdown
+
+METHOD_NAMES = VARIANT_NAMES | {"trees": "Fitted-Q + extra trees (Ernst et al.)", "lspi": "LSPI, RBF features"}
+
+
+def method_of(record) -> str:
+    """``constant_D``/``learning_D``/``online`` for LWPR records, ``trees``/``lspi`` for baselines."""
+    s = record["setting"]
+    if "method" in s:
+        return s["method"]
+    if "variant" in s:
+        return s["variant"]
+    return "learning_D" if "penalty" in s else "constant_D"
+
+
+def _seconds(records) -> float:
+    return float(np.mean([r["meta"]["seconds"] for r in records]))
+
+
+def _groups(records, key):
+    groups = defaultdict(list)
+    for r in records:
+        groups[(method_of(r), r["setting"][key])].append(r)
+    return groups
+
+
+def _ordered(groups):
+    order = list(METHOD_NAMES)
+    return sorted(groups.items(), key=lambda kv: (order.index(kv[0][0]), kv[0][1]))
+
+
+def table1_comparison(records) -> list[dict]:
+    """Table I's successes of ten per method and size, with the mean wall time of a run."""
+    rows = []
+    for (method, size), runs in _ordered(_groups(records, "n_trajectories")):
+        won = [r["result"]["iterations"] for r in runs if r["result"]["success"]]
+        rows.append({"method": method, "n_trajectories": size, "successes": len(won), "runs": len(runs),
+                     "paper": PAPER_TABLE1.get(method, {}).get(size),
+                     "median_iterations_to_success": float(np.median(won)) if won else None,
+                     "seconds_per_run": _seconds(runs)})
+    return rows
+
+
+def mountain_car_comparison(records) -> list[dict]:
+    """E[n], success and the Bellman residual per method and size (LWPR: figure 1's d = 25)."""
+    records = [r for r in records if r["setting"].get("d", 25.0) == 25.0 and "penalty" not in r["setting"]]
+    rows = []
+    for (method, size), runs in _ordered(_groups(records, "n_trajectories")):
+        res = [r["result"] for r in runs]
+        en = np.array([x["E[n]"] for x in res], dtype=float)
+        br = np.array([x["bellman_residual"] for x in res])
+        rows.append({"method": method, "n_trajectories": size, "runs": len(runs),
+                     "E[n]": float(np.nanmean(en)) if np.isfinite(en).any() else float("nan"),
+                     "E[n]_sd": float(np.nanstd(en)) if np.isfinite(en).any() else float("nan"),
+                     "success": float(np.mean([x["success"] for x in res])),
+                     "bellman_residual_median": float(np.median(br)),
+                     "bellman_residual_q25": float(np.quantile(br, 0.25)),
+                     "bellman_residual_q75": float(np.quantile(br, 0.75)),
+                     "iterations": float(np.mean([x["iterations"] for x in res])),
+                     "seconds_per_run": _seconds(runs)})
+    return rows
+
+
+def table2_comparison(records) -> list[dict]:
+    """Table II's average balance time per method and number of noise problems."""
+    rows = []
+    for (method, k), runs in _ordered(_groups(records, "n_noise")):
+        lengths = [r["result"]["average_length"] for r in runs]
+        rows.append({"method": method, "n_noise": k, "average_length": float(np.mean(lengths)),
+                     "sd": float(np.std(lengths)), "runs": len(runs),
+                     "paper": PAPER_TABLE2.get(k) if method == "constant_D" else None,
+                     "seconds_per_run": _seconds(runs)})
+    return rows
+
+
+def plot_mountain_car_comparison(rows, axes=None):
+    """E[n] (mean +- sd) and the Bellman residual (median, quartiles) against size, a curve per method."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for i, method in enumerate(dict.fromkeys(r["method"] for r in rows)):
+        sel = sorted((r for r in rows if r["method"] == method), key=lambda r: r["n_trajectories"])
+        x = [r["n_trajectories"] for r in sel]
+        y, sd = np.array([r["E[n]"] for r in sel]), np.array([r["E[n]_sd"] for r in sel])
+        axes[0].plot(x, y, color=f"C{i}", label=METHOD_NAMES[method])
+        axes[0].fill_between(x, y - sd, y + sd, color=f"C{i}", alpha=0.15)
+        axes[1].plot(x, [r["bellman_residual_median"] for r in sel], color=f"C{i}", label=METHOD_NAMES[method])
+        axes[1].fill_between(x, [r["bellman_residual_q25"] for r in sel], [r["bellman_residual_q75"] for r in sel],
+                             color=f"C{i}", alpha=0.15)
+    axes[0].set(ylabel="E[n] (steps to the goal), mean +- sd", title="E[n]")
+    axes[1].set(ylabel="Bellman residual, median and quartiles", yscale="log", title="Bellman residual")
+    for ax in axes:
+        ax.set(xscale="log", xlabel="training-set size (random trajectories)")
+        ax.legend(fontsize=8)
+    return axes
+
+
+# ----------------------------------------------------------------------------
+# relevance of the inputs (Table II's LWPR runs)
+
+
+def relevance_rows(records, which: str = "directions") -> list[dict]:
+    """Per number of noise problems, each input's share (see :mod:`lwprfq.relevance`).
+
+    Fields of all actions and runs are pooled, weighted by their data;
+    ``relevant`` is the pendulum's two inputs together, ``uniform`` the share
+    a field treating all inputs alike would give each.
+    """
+    rows = []
+    for k in sorted({r["setting"]["n_noise"] for r in records}):
+        shares, weights = _pooled([r for r in records if r["setting"]["n_noise"] == k], which)
+        mean = weights @ shares / weights.sum()
+        row = {"n_noise": k, "fields": int(shares.shape[0]), "uniform": 1.0 / shares.shape[1]}
+        row |= {name: float(v) for name, v in zip(input_names(shares.shape[1]), mean)}
+        row["relevant"] = float(mean[:2].sum())
+        row["fields_mostly_relevant"] = float(np.mean(shares[:, :2].sum(axis=1) > 0.9))
+        rows.append(row)
+    return rows
+
+
+def input_names(n_in: int) -> list[str]:
+    return ["theta", "theta_dot"] + [f"noise_{i + 1}" for i in range(n_in - 2)]
+
+
+def _pooled(records, which):
+    """All fields of all actions and runs: (shares (K, n_in), data (K,))."""
+    parts = [(np.asarray(a[which], dtype=float).reshape(-1, 2 + r["setting"]["n_noise"]), np.asarray(a["n_data"], dtype=float))
+             for r in records for a in r["result"]["relevance"]]
+    return np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def plot_relevance(records, axes=None):
+    """Left: each input's share in the PLS directions, per problem; right: its spread over fields."""
+    import matplotlib.pyplot as plt
+
+    ks = sorted({r["setting"]["n_noise"] for r in records})
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    width = 0.8 / len(ks)
+    for i, k in enumerate(ks):
+        shares, weights = _pooled([r for r in records if r["setting"]["n_noise"] == k], "directions")
+        mean = weights @ shares / weights.sum()
+        x = np.arange(shares.shape[1]) + (i - (len(ks) - 1) / 2) * width
+        axes[0].bar(x, mean, width, color=f"C{i}", label=f"{k} noise problem{'s' if k > 1 else ''}")
+        axes[0].hlines(1 / shares.shape[1], x[0] - width / 2, x[-1] + width / 2, color=f"C{i}", ls=":", lw=1)
+        relevant = shares[:, :2].sum(axis=1)
+        axes[1].hist(relevant, bins=np.linspace(0, 1, 41), weights=weights / weights.sum(), histtype="step",
+                     color=f"C{i}", lw=1.5, label=f"k = {k}")
+    names = input_names(2 + max(ks))
+    axes[0].set_xticks(np.arange(len(names)), names)
+    axes[0].set(ylabel="share in the PLS directions", title="each input's weight (dotted: uniform)")
+    axes[0].legend(fontsize=8)
+    axes[1].set(xlabel="share of theta and theta_dot in a field's directions", ylabel="share of the fields' data",
+                title="per receptive field", yscale="log")
+    axes[1].legend(fontsize=8, loc="upper left")
+    return axes
+
+
+# ----------------------------------------------------------------------------
+# paper_figures/ and the README
+
+
+def write_comparisons(results_dir, save_table, save_figure) -> None:
+    """The baselines beside LWPR (tables, figure) and the relevance of the inputs (table, figure)."""
+    import matplotlib.pyplot as plt
+
+    t1 = load_records("table1_baselines", results_dir)
+    if t1:
+        save_table("table1_baselines", table1_comparison(load_records("table1", results_dir) + t1))
+    mc = load_records("mountain_car_baselines", results_dir)
+    if mc:
+        rows = mountain_car_comparison(load_records("mountain_car_constant_D", results_dir) + mc)
+        save_table("mountain_car_baselines", rows)
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+        plot_mountain_car_comparison(rows, axes)
+        save_figure(fig, "mountain_car_baselines")
+    t2 = load_records("table2", results_dir)
+    t2b = load_records("table2_baselines", results_dir)
+    if t2b:
+        save_table("table2_baselines", table2_comparison(t2 + t2b))
+    if t2 and all("relevance" in r["result"] for r in t2):
+        save_table("relevance", relevance_rows(t2))
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+        plot_relevance(t2, axes)
+        save_figure(fig, "relevance")
+
+
+def readme_lines(results_dir) -> list[str]:
+    """README lines for the baselines beside LWPR and the relevance of the inputs."""
+    parts = []
+    t1b = load_records("table1_baselines", results_dir)
+    if t1b:
+        rows = table1_comparison(load_records("table1", results_dir) + t1b)
+        parts += ["**Baselines, Table I** (same data as the constant-D runs; seconds per run on one core):", "",
+                  markdown(rows, ["method", "n_trajectories", "successes", "runs", "median_iterations_to_success",
+                                  "seconds_per_run"]), ""]
+    mcb = load_records("mountain_car_baselines", results_dir)
+    if mcb:
+        rows = mountain_car_comparison(load_records("mountain_car_constant_D", results_dir) + mcb)
+        parts += ["**Baselines, mountain car** (LWPR: constant D, d = 25; same data):", "",
+                  markdown(rows, ["method", "n_trajectories", "runs", "E[n]", "success", "bellman_residual_median",
+                                  "iterations", "seconds_per_run"], digits=2), "",
+                  "![baselines on mountain car](paper_figures/mountain_car_baselines.png)", ""]
+    t2 = load_records("table2", results_dir)
+    t2b = load_records("table2_baselines", results_dir)
+    if t2b:
+        parts += ["**Baselines, Table II** (same data):", "",
+                  markdown(table2_comparison(t2 + t2b), ["method", "n_noise", "average_length", "sd", "runs",
+                                                             "seconds_per_run"], digits=4), ""]
+    if t2 and all("relevance" in r["result"] for r in t2):
+        parts += ["**Relevance of the inputs** (Table II's LWPR models: share of each input in the PLS directions, "
+                  "fields pooled and weighted by their data; `notebooks/03_table2_noisy_pendulum.ipynb`):", "",
+                  markdown(relevance_rows(t2), ["n_noise", "uniform", "theta", "theta_dot", "relevant",
+                                                    "fields_mostly_relevant"]), "",
+                  "![relevance of the inputs](paper_figures/relevance.png)", ""]
+    return parts

@@ -1,0 +1,107 @@
+"""The cited methods on the paper's experiments: same data, seeds and criteria.
+
+Each baseline run shares the seed -- hence the transitions, the start
+states and the evaluation draws made before learning -- of one LWPR run:
+Table I's constant-D run of the same size, figure 1's d = 25 run of the
+same size, Table II's run with the same noise problems.  The methods:
+
+- ``"trees"``: tree-based Fitted-Q (Ernst et al. 2005), extremely
+  randomised trees (50 trees, K = all inputs, n_min = 2), the action an
+  input; needs scikit-learn.
+- ``"lspi"``: LSPI (Lagoudakis & Parr 2003) with Gaussian RBF features:
+  theirs on the pendulum (extended to the noise inputs), the same 3 x 3
+  recipe spread over the state box on mountain car.
+
+The settings marked [choice] are ours; the notebooks say why.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..baselines import LSPI, ExtraTrees, box_features, pendulum_features, require_sklearn
+from ..envs import MountainCar
+from ..fitted_q import FittedQ
+from . import paper
+from .runner import run_tasks
+
+METHODS = ("trees", "lspi")
+TREES_TABLE1_ITERATIONS = paper.TABLE1_MAX_ITERATIONS  # as LWPR: stops at the first balancing policy
+TREES_MC_ITERATIONS = 50  # [choice] the horizon Ernst et al. use on the car on the hill
+TREES_TABLE2_ITERATIONS = 50  # [choice] as on mountain car; 300 fully grown forests cost too much
+TREES_MC_SIZES = (10, 20, 50, 100)  # [choice] a forest on 200+ trajectories costs minutes per run
+TREES_MC_RUNS = 2  # [choice]
+TREES_TABLE2_RUNS = 1  # [choice]
+LSPI_ITERATIONS = 20  # [choice] policy iterations at most
+LSPI_TOL = 1e-5  # [choice] on the largest weight change
+LSPI_MC_CENTRES = 3  # [choice] per dimension, as the pendulum's 3 x 3 grid
+
+
+def make_baseline(method: str, features, max_iterations: int, rng: np.random.Generator):
+    """A tree-based FittedQ or an LSPI learner, seeded from ``rng``."""
+    if method == "trees":
+        require_sklearn()
+        return FittedQ(ExtraTrees(random_state=rng), gamma=paper.GAMMA, max_iterations=max_iterations,
+                       action_input=True)
+    if method == "lspi":
+        return LSPI(features, gamma=paper.GAMMA, max_iterations=LSPI_ITERATIONS, tol=LSPI_TOL)
+    raise ValueError(f"unknown baseline {method!r}; choose from {METHODS}")
+
+
+def run_table1(setting: dict, rng: np.random.Generator) -> dict:
+    return paper._balance_run(setting, rng, lambda data: make_baseline(
+        setting["method"], pendulum_features(), TREES_TABLE1_ITERATIONS, rng))
+
+
+def run_mountain_car(setting: dict, rng: np.random.Generator) -> dict:
+    env = MountainCar()
+    features = box_features(env.observation_low, env.observation_high, LSPI_MC_CENTRES)
+    return paper._goal_run(setting, rng, lambda data: make_baseline(setting["method"], features, TREES_MC_ITERATIONS, rng))
+
+
+def run_table2(setting: dict, rng: np.random.Generator) -> dict:
+    features = pendulum_features(setting["n_noise"])
+    result, _ = paper._noise_run(setting, rng, lambda data: make_baseline(
+        setting["method"], features, TREES_TABLE2_ITERATIONS, rng))
+    return result
+
+
+def _trees_skipped(methods) -> tuple:
+    from ..baselines import trees_available
+
+    return tuple(m for m in methods if m != "trees" or trees_available())
+
+
+def table1(methods=METHODS, sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS, n_jobs=2, results_dir=None,
+           progress=None):
+    """Table I for the baselines (methods that cannot run here are left out)."""
+    settings = [{"method": m, "n_trajectories": n} for m in _trees_skipped(methods) for n in sizes]
+    return run_tasks("table1_baselines", run_table1, settings, n_runs, results_dir, n_jobs, progress,
+                     seed_of=lambda s: ("table1", {"variant": "constant_D", "n_trajectories": s["n_trajectories"]}))
+
+
+def mountain_car(methods=METHODS, sizes=paper.MC_SIZES, trees_sizes=TREES_MC_SIZES, n_runs_lspi=paper.MC_RUNS_CONSTANT,
+                 n_runs_trees=TREES_MC_RUNS, n_jobs=2, results_dir=None, progress=None):
+    """Figures 1 and 3's criteria for the baselines, on figure 1's d = 25 data."""
+    def seed_of(s):
+        return "mountain_car_constant_D", {"d": 25.0, "n_trajectories": s["n_trajectories"]}
+
+    records = []
+    for method in _trees_skipped(methods):
+        grid, runs = (trees_sizes, n_runs_trees) if method == "trees" else (sizes, n_runs_lspi)
+        settings = [{"method": method, "n_trajectories": n} for n in grid]
+        records += run_tasks("mountain_car_baselines", run_mountain_car, settings, runs, results_dir, n_jobs,
+                             progress, seed_of=seed_of)
+    return records
+
+
+def table2(methods=METHODS, noise=paper.TABLE2_NOISE, n_runs_lspi=paper.TABLE2_RUNS, n_runs_trees=TREES_TABLE2_RUNS,
+           n_jobs=2, results_dir=None, progress=None):
+    """Table II for the baselines, on Table II's data."""
+    records = []
+    for method in _trees_skipped(methods):
+        runs = n_runs_trees if method == "trees" else n_runs_lspi
+        settings = [{"method": method, "n_noise": k} for k in noise]
+        records += run_tasks("table2_baselines", run_table2, settings, runs, results_dir, n_jobs, progress,
+                             seed_of=lambda s: ("table2", {"n_noise": s["n_noise"]}))
+    return records
