@@ -227,23 +227,41 @@ def format_trees(r: dict) -> str:
             f"{r['small_sklearn_us']:.0f} us")
 
 
-def trees_iterations(sizes=(20, 50), iterations=(50, 150)) -> list[dict]:
-    """Mountain car, tree-based Fitted-Q: run 0 of each size with each iteration count.
+def trees_iterations(mc_sizes=(20, 50), mc_iterations=(50, 150), noise=(1, 4), noise_iterations=(20, 50)) -> list[dict]:
+    """Tree-based Fitted-Q with fewer iterations than LWPR: what does it cost?
 
-    The measurement behind the baselines' 50 iterations (notebook 02).
+    Run 0 of the baselines' experiments (the seeds of the LWPR runs beside
+    them) with each iteration count: mountain car's criteria for each size,
+    Table II's average balance time for each number of noise problems.  The
+    measurement behind the baselines' 50 and 20 iterations (notebooks 02 and
+    03); it runs for about ten minutes.
     """
     from .experiments import baselines
     from .experiments.runner import seed_sequence
 
+    def run(problem, value, iterations):
+        if problem == "mountain_car":
+            name, setting, fn = "TREES_MC_ITERATIONS", {"d": 25.0, "n_trajectories": value}, baselines.run_mountain_car
+            seed, own = seed_sequence("mountain_car_constant_D", setting, 0), {"n_trajectories": value}
+        else:
+            name, setting, fn = "TREES_TABLE2_ITERATIONS", {"n_noise": value}, baselines.run_table2
+            seed, own = seed_sequence("table2", setting, 0), {"n_noise": value}
+        old = getattr(baselines, name)
+        setattr(baselines, name, iterations)
+        try:
+            return fn({"method": "trees"} | own, np.random.default_rng(seed))
+        finally:
+            setattr(baselines, name, old)
+
     rows = []
-    for n in sizes:
-        seed = seed_sequence("mountain_car_constant_D", {"d": 25.0, "n_trajectories": n}, 0)
-        for its in iterations:
-            old, baselines.TREES_MC_ITERATIONS = baselines.TREES_MC_ITERATIONS, its
-            try:
-                r = baselines.run_mountain_car({"method": "trees", "n_trajectories": n}, np.random.default_rng(seed))
-            finally:
-                baselines.TREES_MC_ITERATIONS = old
-            rows.append({"n_trajectories": n, "iterations": its, "E[n]": r["E[n]"], "success": r["success"],
-                         "bellman_residual": r["bellman_residual"]})
+    for n in mc_sizes:
+        for its in mc_iterations:
+            r = run("mountain_car", n, its)
+            rows.append({"problem": "mountain_car", "size": n, "iterations": its, "E[n]": r["E[n]"],
+                         "success": r["success"], "bellman_residual": r["bellman_residual"]})
+    for k in noise:
+        for its in noise_iterations:
+            r = run("table2", k, its)
+            rows.append({"problem": f"pendulum + {k} noise", "size": r["n_transitions"], "iterations": its,
+                         "average_length": r["average_length"]})
     return rows

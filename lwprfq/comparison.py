@@ -124,7 +124,7 @@ def relevance_rows(records, which: str = "directions") -> list[dict]:
     for k in sorted({r["setting"]["n_noise"] for r in records}):
         shares, weights = _pooled([r for r in records if r["setting"]["n_noise"] == k], which)
         mean = weights @ shares / weights.sum()
-        row = {"n_noise": k, "fields": int(shares.shape[0]), "uniform": 1.0 / shares.shape[1]}
+        row = {"n_noise": k, "of": which, "fields": int(shares.shape[0]), "uniform": 1.0 / shares.shape[1]}
         row |= {name: float(v) for name, v in zip(input_names(shares.shape[1]), mean)}
         row["relevant"] = float(mean[:2].sum())
         row["fields_mostly_relevant"] = float(np.mean(shares[:, :2].sum(axis=1) > 0.9))
@@ -143,8 +143,8 @@ def _pooled(records, which):
     return np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
-def plot_relevance(records, axes=None):
-    """Left: each input's share in the PLS directions, per problem; right: its spread over fields."""
+def plot_relevance(records, which: str = "directions", axes=None, title: str = ""):
+    """Left: each input's share (``which``: ``directions`` or ``metric``), per problem; right: its spread over fields."""
     import matplotlib.pyplot as plt
 
     ks = sorted({r["setting"]["n_noise"] for r in records})
@@ -152,20 +152,20 @@ def plot_relevance(records, axes=None):
         _, axes = plt.subplots(1, 2, figsize=(12, 4.2))
     width = 0.8 / len(ks)
     for i, k in enumerate(ks):
-        shares, weights = _pooled([r for r in records if r["setting"]["n_noise"] == k], "directions")
+        shares, weights = _pooled([r for r in records if r["setting"]["n_noise"] == k], which)
         mean = weights @ shares / weights.sum()
         x = np.arange(shares.shape[1]) + (i - (len(ks) - 1) / 2) * width
         axes[0].bar(x, mean, width, color=f"C{i}", label=f"{k} noise problem{'s' if k > 1 else ''}")
         axes[0].hlines(1 / shares.shape[1], x[0] - width / 2, x[-1] + width / 2, color=f"C{i}", ls=":", lw=1)
-        relevant = shares[:, :2].sum(axis=1)
-        axes[1].hist(relevant, bins=np.linspace(0, 1, 41), weights=weights / weights.sum(), histtype="step",
-                     color=f"C{i}", lw=1.5, label=f"k = {k}")
+        axes[1].hist(shares[:, :2].sum(axis=1), bins=np.linspace(0, 1, 41), weights=weights / weights.sum(),
+                     histtype="step", color=f"C{i}", lw=1.5, label=f"k = {k}")
     names = input_names(2 + max(ks))
+    place = {"directions": "PLS directions", "metric": "metric D"}[which]
     axes[0].set_xticks(np.arange(len(names)), names)
-    axes[0].set(ylabel="share in the PLS directions", title="each input's weight (dotted: uniform)")
+    axes[0].set(ylabel=f"share in the {place}", title=f"{title}each input's weight (dotted: uniform)")
     axes[0].legend(fontsize=8)
-    axes[1].set(xlabel="share of theta and theta_dot in a field's directions", ylabel="share of the fields' data",
-                title="per receptive field", yscale="log")
+    axes[1].set(xlabel=f"share of theta and theta_dot in a field's {place}", ylabel="share of the fields' data",
+                title=f"{title}per receptive field", yscale="log")
     axes[1].legend(fontsize=8, loc="upper left")
     return axes
 
@@ -194,8 +194,13 @@ def write_comparisons(results_dir, save_table, save_figure) -> None:
         save_table("table2_baselines", table2_comparison(t2 + t2b))
     if t2 and all("relevance" in r["result"] for r in t2):
         save_table("relevance", relevance_rows(t2))
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
-        plot_relevance(t2, axes)
+        learnt = load_records("relevance_learning_D", results_dir)
+        fig, axes = plt.subplots(1 + 2 * bool(learnt), 2, figsize=(12, 4.2 * (1 + 2 * bool(learnt))), squeeze=False)
+        plot_relevance(t2, "directions", axes[0], "constant D: ")
+        if learnt:
+            save_table("relevance_learning_D", relevance_rows(learnt, "directions") + relevance_rows(learnt, "metric"))
+            plot_relevance(learnt, "directions", axes[1], "learnt D: ")
+            plot_relevance(learnt, "metric", axes[2], "learnt D: ")
         save_figure(fig, "relevance")
 
 

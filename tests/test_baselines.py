@@ -117,3 +117,17 @@ def test_lspi_balances_the_pendulum_from_200_random_trajectories():
 
         balanced += LSPI(pendulum_features()).fit(data, callback=check).stopped_by_ == "callback"
     assert balanced >= 2
+
+
+def test_without_scikit_learn_the_trees_are_skipped_and_lspi_still_runs(monkeypatch, tmp_path):
+    import sys
+
+    from lwprfq.baselines import trees_available
+    from lwprfq.experiments import baselines
+
+    monkeypatch.setitem(sys.modules, "sklearn.ensemble", None)  # import fails as if not installed
+    assert not trees_available()
+    with pytest.raises(ImportError, match=r"lwprfq\[baselines\]"):
+        ExtraTrees()(2)
+    records = baselines.table1(sizes=(50,), n_runs=1, n_jobs=1, results_dir=tmp_path, progress=False)
+    assert [r["setting"]["method"] for r in records] == ["lspi"]

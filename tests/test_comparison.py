@@ -39,6 +39,7 @@ def fake(root):
             rel = {"directions": directions.tolist(), "metric": np.full((2, n_in), 1 / n_in).tolist(), "n_data": [1.0, 3.0]}
             write(root, "table2", {"n_noise": k}, r, {"average_length": 1000.0 * (r + 1), "n_rfs": [2, 2], "relevance": [rel, rel]})
             write(root, "table2_baselines", {"method": "lspi", "n_noise": k}, r, {"average_length": 3000.0})
+            write(root, "relevance_learning_D", {"n_noise": k}, r, {"average_length": 10.0, "relevance": [rel]})
 
 
 def test_comparison_tables(tmp_path):
@@ -71,7 +72,7 @@ def test_figures_include_the_comparisons(tmp_path):
     fake(tmp_path / "results")
     written = {p.name for p in report.write_all(tmp_path / "results", tmp_path / "figs")}
     for name in ("table1_baselines.md", "mountain_car_baselines.csv", "mountain_car_baselines.png",
-                 "table2_baselines.md", "relevance.md", "relevance.png"):
+                 "table2_baselines.md", "relevance.md", "relevance.png", "relevance_learning_D.md"):
         assert name in written
     block = report.readme_block(tmp_path / "results")
     assert "**Baselines, Table I**" in block and "relevance.png" in block

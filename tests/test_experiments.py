@@ -106,3 +106,13 @@ def test_baselines_run_on_the_data_of_the_lwpr_runs_they_sit_beside(tmp_path):
     assert [r["seed"] for r in base] == [r["seed"] for r in lwpr]
     assert [r["result"]["n_transitions"] for r in base] == [r["result"]["n_transitions"] for r in lwpr]
     assert all(r["experiment"] == "table1_baselines" for r in base)
+
+
+def test_records_keep_lists_of_numbers_on_one_line(tmp_path):
+    def run_fn(setting, rng):
+        return {"shares": [[0.25, 0.75], [1.0, 0.0]], "names": ["a", "b"], "nested": {"x": [1, -2e-05]}}
+
+    (record,) = runner.run_tasks("layout", run_fn, [{"k": 1}], 1, tmp_path, n_jobs=1, progress=False)
+    text = next(tmp_path.glob("layout/*/run_000.json")).read_text()
+    assert '[0.25, 0.75]' in text and '"x": [1, -2e-05]' in text and '"a",\n' in text
+    assert json.loads(text) == record and record["result"]["shares"] == [[0.25, 0.75], [1.0, 0.0]]

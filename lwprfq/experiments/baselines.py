@@ -28,7 +28,7 @@ from .runner import run_tasks
 METHODS = ("trees", "lspi")
 TREES_TABLE1_ITERATIONS = paper.TABLE1_MAX_ITERATIONS  # as LWPR: stops at the first balancing policy
 TREES_MC_ITERATIONS = 50  # [choice] the horizon Ernst et al. use on the car on the hill
-TREES_TABLE2_ITERATIONS = 50  # [choice] as on mountain car; 300 fully grown forests cost too much
+TREES_TABLE2_ITERATIONS = 20  # [choice] measured as good as 50 (python -m lwprfq bench trees_iterations)
 TREES_MC_SIZES = (10, 20, 50, 100)  # [choice] a forest on 200+ trajectories costs minutes per run
 TREES_MC_RUNS = 2  # [choice]
 TREES_TABLE2_RUNS = 1  # [choice]
@@ -66,7 +66,8 @@ def run_table2(setting: dict, rng: np.random.Generator) -> dict:
     return result
 
 
-def _trees_skipped(methods) -> tuple:
+def _runnable(methods) -> tuple:
+    """The methods that can run here: the trees only with scikit-learn installed."""
     from ..baselines import trees_available
 
     return tuple(m for m in methods if m != "trees" or trees_available())
@@ -75,7 +76,7 @@ def _trees_skipped(methods) -> tuple:
 def table1(methods=METHODS, sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS, n_jobs=2, results_dir=None,
            progress=None):
     """Table I for the baselines (methods that cannot run here are left out)."""
-    settings = [{"method": m, "n_trajectories": n} for m in _trees_skipped(methods) for n in sizes]
+    settings = [{"method": m, "n_trajectories": n} for m in _runnable(methods) for n in sizes]
     return run_tasks("table1_baselines", run_table1, settings, n_runs, results_dir, n_jobs, progress,
                      seed_of=lambda s: ("table1", {"variant": "constant_D", "n_trajectories": s["n_trajectories"]}))
 
@@ -87,7 +88,7 @@ def mountain_car(methods=METHODS, sizes=paper.MC_SIZES, trees_sizes=TREES_MC_SIZ
         return "mountain_car_constant_D", {"d": 25.0, "n_trajectories": s["n_trajectories"]}
 
     records = []
-    for method in _trees_skipped(methods):
+    for method in _runnable(methods):
         grid, runs = (trees_sizes, n_runs_trees) if method == "trees" else (sizes, n_runs_lspi)
         settings = [{"method": method, "n_trajectories": n} for n in grid]
         records += run_tasks("mountain_car_baselines", run_mountain_car, settings, runs, results_dir, n_jobs,
@@ -99,7 +100,7 @@ def table2(methods=METHODS, noise=paper.TABLE2_NOISE, n_runs_lspi=paper.TABLE2_R
            n_jobs=2, results_dir=None, progress=None):
     """Table II for the baselines, on Table II's data."""
     records = []
-    for method in _trees_skipped(methods):
+    for method in _runnable(methods):
         runs = n_runs_trees if method == "trees" else n_runs_lspi
         settings = [{"method": method, "n_noise": k} for k in noise]
         records += run_tasks("table2_baselines", run_table2, settings, runs, results_dir, n_jobs, progress,

@@ -182,11 +182,14 @@ def _noise_run(setting: dict, rng: np.random.Generator, build):
 
 
 def _relevance_record(model) -> dict:
+    """Per trusted field, each input's share in the PLS directions (and in D, when D is learnt)."""
     from ..relevance import relevance
 
     rel = relevance(model)
-    rounded = lambda a: np.round(a, 5).tolist()  # noqa: E731
-    return {"directions": rounded(rel.directions), "metric": rounded(rel.metric), "n_data": rounded(rel.n_data)}
+    record = {"directions": np.round(rel.directions, 4).tolist(), "n_data": np.round(rel.n_data, 2).tolist()}
+    if model.update_D:  # a constant metric's shares are uniform: nothing to record
+        record["metric"] = np.round(rel.metric, 4).tolist()
+    return record
 
 
 def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS, n_jobs=2, results_dir=None, progress=None):

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 import time
 import zlib
@@ -137,9 +138,18 @@ def execute(run_fn, task: Task, results_dir) -> dict:
         "result": result,
         "meta": {"seconds": time.perf_counter() - t0, "lwprfq_version": __version__},
     }
-    text = json.dumps(record, indent=1, default=_json_default)
+    text = _dumps(record)
     atomic_write(record_path(results_dir, task), lambda fh: fh.write(text.encode()))
     return record
+
+
+_NUMBER_LIST = re.compile(r"\[\s*(-?[0-9][^\[\]{}\"]*?)\s*\]")
+
+
+def _dumps(record: dict) -> str:
+    """Indented JSON with each list of numbers on one line (per-field arrays stay readable and small)."""
+    text = json.dumps(record, indent=1, default=_json_default)
+    return _NUMBER_LIST.sub(lambda m: "[" + ", ".join(x.strip() for x in m.group(1).split(",")) + "]", text)
 
 
 def load_record(path) -> dict:
