@@ -195,6 +195,8 @@ class FittedQ(_QBase):
         record in ``history_`` (a true ``"stop"`` entry stops).
         """
         T = self._check(transitions)
+        if self.action_input and self.init_D_rows is not None:
+            raise ValueError("init_D_rows sets per-action LWPR metrics; it cannot be combined with action_input=True")
         factory = self._factory()
         self._set_normalisation(T)
         S = self._normalise(T.states)

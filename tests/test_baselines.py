@@ -55,6 +55,8 @@ def test_fitted_q_with_the_action_as_input_matches_one_model_per_action(chain):
     assert len(joint.models_) == 1
     with pytest.raises(ValueError, match="action_input"):
         OnlineFittedQ(Tabular(), action_input=True).fit(T)
+    with pytest.raises(ValueError, match="action_input"):
+        FittedQ(Tabular(), action_input=True, init_D_rows=lambda *args: None).fit(T)
 
 
 def test_tree_based_fitted_q_is_deterministic_given_its_seed(chain):
@@ -101,6 +103,8 @@ def test_lspi_checks_its_input(chain):
         LSPI(pendulum_features()).fit(T)
     with pytest.raises(ValueError, match="gamma"):
         LSPI(GaussianRBF([[0.0]]), gamma=1.5).fit(T)
+    no_tol = LSPI(GaussianRBF([[0.0]]), tol=None, max_iterations=3).fit(T)
+    assert no_tol.n_iterations_ == 3 and no_tol.stopped_by_ == "max_iterations"
 
 
 def test_lspi_balances_the_pendulum_from_200_random_trajectories():
@@ -131,3 +135,12 @@ def test_without_scikit_learn_the_trees_are_skipped_and_lspi_still_runs(monkeypa
         ExtraTrees()(2)
     records = baselines.table1(sizes=(50,), n_runs=1, n_jobs=1, results_dir=tmp_path, progress=False)
     assert [r["setting"]["method"] for r in records] == ["lspi"]
+
+
+def test_a_packed_forest_can_be_refitted():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(100, 2))
+    forest = ExtraTrees(random_state=2)(2)
+    first = forest.fit(X, X[:, 0]).predict(X[:5])
+    np.testing.assert_array_equal(forest.fit(X, X[:, 0]).predict(X[:5]), first)  # same seed, same forest
+    np.testing.assert_allclose(forest.fit(X, -X[:, 0]).predict(X[:5]), -first)

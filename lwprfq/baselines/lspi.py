@@ -25,7 +25,6 @@ import time
 
 import numpy as np
 
-from .._validation import check_number
 from ..fitted_q import _QBase
 
 
@@ -101,8 +100,9 @@ class LSPI(_QBase):
     gamma : float in [0, 1)
     max_iterations : int
         Policy iterations at most.
-    tol : float
-        Stop when the largest change of a weight falls below it.
+    tol : float or None
+        Stop when the largest change of a weight falls below it; None runs
+        all ``max_iterations``.
 
     Attributes
     ----------
@@ -112,18 +112,17 @@ class LSPI(_QBase):
     """
 
     _fitted_attribute = "weights_"
+    normalize = False  # the features are defined in the problem's own units
 
     def __init__(self, features, *, gamma=0.95, max_iterations=20, tol=1e-5):
         self.features = features
         self.gamma = gamma
         self.max_iterations = max_iterations
         self.tol = tol
-        self.normalize = False  # features are defined in the problem's own units
 
     def fit(self, transitions, callback=None) -> "LSPI":
         """Run LSPI; ``callback(iteration, lspi)`` as for :meth:`FittedQ.fit`."""
         T = self._check(transitions)
-        check_number(self.tol, "tol", low=0.0)
         if T.state_dim != self.features.state_dim:
             raise ValueError(f"features are for {self.features.state_dim}-D states, transitions have {T.state_dim}")
         self._set_normalisation(T)

@@ -72,9 +72,10 @@ class ExtraTrees:
 class PackedForest:
     """A scikit-learn tree ensemble whose prediction runs compiled.
 
-    ``fit(X, y)`` fits the wrapped estimator and packs its trees; the
-    estimator itself is then dropped (the packed arrays are all prediction
-    needs, and a fully grown forest on 10^5 samples is large).
+    ``fit(X, y)`` fits a clone of the wrapped (unfitted) estimator and packs
+    its trees; the fitted scikit-learn forest is then dropped -- the packed
+    arrays are all prediction needs, and a fully grown forest on 10^5
+    samples is large.
     """
 
     def __init__(self, estimator, n_in: int):
@@ -82,14 +83,15 @@ class PackedForest:
         self.n_in = n_in
 
     def fit(self, X, y) -> "PackedForest":
+        from sklearn.base import clone
+
         X = as_float_array(X, "X", 2)
         y = as_float_array(y, "y", 1)
         if X.shape[1] != self.n_in or X.shape[0] != y.shape[0]:
             raise ValueError(f"X must have shape (n, {self.n_in}) and y (n,), got {X.shape} and {y.shape}")
-        fitted = self.estimator.fit(X, y)
+        fitted = clone(self.estimator).fit(X, y)
         self.roots_, self.depths_, self.nodes_, self.values_ = _pack(fitted.estimators_)
         self.n_nodes_ = self.nodes_.shape[0]
-        self.estimator = None
         return self
 
     def predict(self, X) -> np.ndarray:
