@@ -174,31 +174,57 @@ def plot_relevance(records, which: str = "directions", axes=None, title: str = "
 # paper_figures/ and the README
 
 
+def comparison_tables(results_dir, records=None) -> dict[str, list[dict]]:
+    """Every comparison table whose records exist, by the name its files get in ``paper_figures/``.
+
+    ``records(experiment)`` loads an experiment's records (default: from
+    ``results_dir``); pass a cached loader to read each experiment once.
+    """
+    load = records or (lambda name: load_records(name, results_dir))
+    tables = {}
+    if load("table1_baselines"):
+        tables["table1_baselines"] = table1_comparison(load("table1") + load("table1_baselines"))
+    if load("mountain_car_baselines"):
+        tables["mountain_car_baselines"] = mountain_car_comparison(load("mountain_car_constant_D")
+                                                                   + load("mountain_car_baselines"))
+    if load("table2_baselines"):
+        tables["table2_baselines"] = table2_comparison(load("table2") + load("table2_baselines"))
+    if _with_relevance(load("table2")):
+        tables["relevance"] = relevance_rows(load("table2"))
+    if load("relevance_learning_D"):
+        learnt = load("relevance_learning_D")
+        tables["relevance_learning_D"] = relevance_rows(learnt, "directions") + relevance_rows(learnt, "metric")
+    return tables
+
+
+def _with_relevance(records) -> bool:
+    return bool(records) and all("relevance" in r["result"] for r in records)
+
+
+def _cached_loader(results_dir):
+    import functools
+
+    return functools.lru_cache(maxsize=None)(lambda name: load_records(name, results_dir))
+
+
 def write_comparisons(results_dir, save_table, save_figure) -> None:
-    """The baselines beside LWPR (tables, figure) and the relevance of the inputs (table, figure)."""
+    """The comparison tables, the baselines' mountain-car figure and the relevance figure."""
     import matplotlib.pyplot as plt
 
-    t1 = load_records("table1_baselines", results_dir)
-    if t1:
-        save_table("table1_baselines", table1_comparison(load_records("table1", results_dir) + t1))
-    mc = load_records("mountain_car_baselines", results_dir)
-    if mc:
-        rows = mountain_car_comparison(load_records("mountain_car_constant_D", results_dir) + mc)
-        save_table("mountain_car_baselines", rows)
+    load = _cached_loader(results_dir)
+    tables = comparison_tables(results_dir, load)
+    for name, rows in tables.items():
+        save_table(name, rows)
+    if "mountain_car_baselines" in tables:
         fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-        plot_mountain_car_comparison(rows, axes)
+        plot_mountain_car_comparison(tables["mountain_car_baselines"], axes)
         save_figure(fig, "mountain_car_baselines")
-    t2 = load_records("table2", results_dir)
-    t2b = load_records("table2_baselines", results_dir)
-    if t2b:
-        save_table("table2_baselines", table2_comparison(t2 + t2b))
-    if t2 and all("relevance" in r["result"] for r in t2):
-        save_table("relevance", relevance_rows(t2))
-        learnt = load_records("relevance_learning_D", results_dir)
-        fig, axes = plt.subplots(1 + 2 * bool(learnt), 2, figsize=(12, 4.2 * (1 + 2 * bool(learnt))), squeeze=False)
-        plot_relevance(t2, "directions", axes[0], "constant D: ")
+    if "relevance" in tables:
+        learnt = load("relevance_learning_D")
+        n_rows = 3 if learnt else 1
+        fig, axes = plt.subplots(n_rows, 2, figsize=(12, 4.2 * n_rows), squeeze=False)
+        plot_relevance(load("table2"), "directions", axes[0], "constant D: ")
         if learnt:
-            save_table("relevance_learning_D", relevance_rows(learnt, "directions") + relevance_rows(learnt, "metric"))
             plot_relevance(learnt, "directions", axes[1], "learnt D: ")
             plot_relevance(learnt, "metric", axes[2], "learnt D: ")
         save_figure(fig, "relevance")
@@ -206,30 +232,26 @@ def write_comparisons(results_dir, save_table, save_figure) -> None:
 
 def readme_lines(results_dir) -> list[str]:
     """README lines for the baselines beside LWPR and the relevance of the inputs."""
+    tables = comparison_tables(results_dir, _cached_loader(results_dir))
     parts = []
-    t1b = load_records("table1_baselines", results_dir)
-    if t1b:
-        rows = table1_comparison(load_records("table1", results_dir) + t1b)
+    if "table1_baselines" in tables:
         parts += ["**Baselines, Table I** (same data as the constant-D runs; seconds per run on one core):", "",
-                  markdown(rows, ["method", "n_trajectories", "successes", "runs", "median_iterations_to_success",
-                                  "seconds_per_run"]), ""]
-    mcb = load_records("mountain_car_baselines", results_dir)
-    if mcb:
-        rows = mountain_car_comparison(load_records("mountain_car_constant_D", results_dir) + mcb)
+                  markdown(tables["table1_baselines"], ["method", "n_trajectories", "successes", "runs",
+                                                        "median_iterations_to_success", "seconds_per_run"]), ""]
+    if "mountain_car_baselines" in tables:
         parts += ["**Baselines, mountain car** (LWPR: constant D, d = 25; same data):", "",
-                  markdown(rows, ["method", "n_trajectories", "runs", "E[n]", "success", "bellman_residual_median",
-                                  "iterations", "seconds_per_run"], digits=2), "",
+                  markdown(tables["mountain_car_baselines"], ["method", "n_trajectories", "runs", "E[n]", "success",
+                                                              "bellman_residual_median", "iterations",
+                                                              "seconds_per_run"], digits=2), "",
                   "![baselines on mountain car](paper_figures/mountain_car_baselines.png)", ""]
-    t2 = load_records("table2", results_dir)
-    t2b = load_records("table2_baselines", results_dir)
-    if t2b:
+    if "table2_baselines" in tables:
         parts += ["**Baselines, Table II** (same data):", "",
-                  markdown(table2_comparison(t2 + t2b), ["method", "n_noise", "average_length", "sd", "runs",
-                                                             "seconds_per_run"], digits=4), ""]
-    if t2 and all("relevance" in r["result"] for r in t2):
+                  markdown(tables["table2_baselines"], ["method", "n_noise", "average_length", "sd", "runs",
+                                                        "seconds_per_run"], digits=4), ""]
+    if "relevance" in tables:
         parts += ["**Relevance of the inputs** (Table II's LWPR models: share of each input in the PLS directions, "
                   "fields pooled and weighted by their data; `notebooks/03_table2_noisy_pendulum.ipynb`):", "",
-                  markdown(relevance_rows(t2), ["n_noise", "uniform", "theta", "theta_dot", "relevant",
-                                                    "fields_mostly_relevant"]), "",
+                  markdown(tables["relevance"], ["n_noise", "uniform", "theta", "theta_dot", "relevant",
+                                                 "fields_mostly_relevant"]), "",
                   "![relevance of the inputs](paper_figures/relevance.png)", ""]
     return parts
