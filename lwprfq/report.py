@@ -204,7 +204,7 @@ def markdown(rows: list[dict], columns: list[str] | None = None, digits: int = 3
     """A Markdown table of rows (dicts), numbers rounded to ``digits`` significant figures."""
     if not rows:
         return "(no records)"
-    columns = columns or list(rows[0])
+    columns = columns or list(dict.fromkeys(k for r in rows for k in r))  # rows may differ in their keys
 
     def cell(v):
         if v is None:

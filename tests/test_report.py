@@ -69,3 +69,8 @@ def test_heuristic_rows_put_the_grid_beside_the_heuristic(tmp_path):
                                                      "n_trajectories": 200}, r, {"success": r == 0, "n_rfs": [3, 3, 3]})
     rows = report.heuristic_rows(report.load_records("d_heuristic_pendulum", tmp_path))
     assert [(r["method"], r["successes"]) for r in rows] == [("grid d = 5", 1), ("grid d = 25", 1), ("local (x1.5)", 2)]
+
+
+def test_markdown_shows_every_column_of_rows_that_differ():
+    text = report.markdown([{"a": 1, "b": 2.5}, {"a": 3, "c": "x"}])
+    assert text.splitlines()[0] == "| a | b | c |" and "| 3 | - | x |" in text
