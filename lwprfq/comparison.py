@@ -121,10 +121,12 @@ def relevance_rows(records, which: str = "directions") -> list[dict]:
     a field treating all inputs alike would give each.
     """
     rows = []
-    for k in sorted({r["setting"]["n_noise"] for r in records}):
+    ks = sorted({r["setting"]["n_noise"] for r in records})
+    for k in ks:
         shares, weights = _pooled([r for r in records if r["setting"]["n_noise"] == k], which)
         mean = weights @ shares / weights.sum()
         row = {"n_noise": k, "of": which, "fields": int(shares.shape[0]), "uniform": 1.0 / shares.shape[1]}
+        row |= dict.fromkeys(input_names(2 + max(ks)))  # the same columns for every problem
         row |= {name: float(v) for name, v in zip(input_names(shares.shape[1]), mean)}
         row["relevant"] = float(mean[:2].sum())
         row["fields_mostly_relevant"] = float(np.mean(shares[:, :2].sum(axis=1) > 0.9))
