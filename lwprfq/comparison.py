@@ -244,7 +244,7 @@ def readme_lines(results_dir) -> list[str]:
         parts += ["**Baselines, mountain car** (LWPR: constant D, d = 25; same data):", "",
                   markdown(tables["mountain_car_baselines"], ["method", "n_trajectories", "runs", "E[n]", "success",
                                                               "bellman_residual_median", "iterations",
-                                                              "seconds_per_run"], digits=2), "",
+                                                              "seconds_per_run"], digits=3), "",
                   "![baselines on mountain car](paper_figures/mountain_car_baselines.png)", ""]
     if "table2_baselines" in tables:
         parts += ["**Baselines, Table II** (same data):", "",
