@@ -129,13 +129,13 @@ class LSPI(_QBase):
         F, F2 = self.features.basis(T.states), self.features.basis(T.next_states)
         m, k = T.n_actions, self.features.n_basis
         A_fixed, b = _fixed_part(F, T.actions, T.rewards, m)
-        discount = self.gamma * (~T.terminal)
+        G = F2 * (self.gamma * (~T.terminal))[:, None]  # gamma phi(s'), zero after a terminal step
         next_policy = np.full((len(T), m), 1.0 / m)  # the uniformly random policy first
         W = np.zeros((m, k))
         self.history_, self.stopped_by_ = [], None
         for it in range(1, self.max_iterations + 1):
             t0 = time.perf_counter()
-            A = A_fixed - _discounted_part(F, F2 * discount[:, None], T.actions, next_policy)
+            A = A_fixed - _discounted_part(F, G, T.actions, next_policy)
             W_new = _solve(A, b).reshape(m, k)
             delta, W = float(np.abs(W_new - W).max()), W_new
             self.weights_ = W
