@@ -241,17 +241,12 @@ def trees_iterations(mc_sizes=(20, 50), mc_iterations=(50, 150), noise=(1, 4), n
 
     def run(problem, value, iterations):
         if problem == "mountain_car":
-            name, setting, fn = "TREES_MC_ITERATIONS", {"d": 25.0, "n_trajectories": value}, baselines.run_mountain_car
-            seed, own = seed_sequence("mountain_car_constant_D", setting, 0), {"n_trajectories": value}
+            seed = seed_sequence("mountain_car_constant_D", {"d": 25.0, "n_trajectories": value}, 0)
+            setting, fn = {"method": "trees", "n_trajectories": value}, baselines.run_mountain_car
         else:
-            name, setting, fn = "TREES_TABLE2_ITERATIONS", {"n_noise": value}, baselines.run_table2
-            seed, own = seed_sequence("table2", setting, 0), {"n_noise": value}
-        old = getattr(baselines, name)
-        setattr(baselines, name, iterations)
-        try:
-            return fn({"method": "trees"} | own, np.random.default_rng(seed))
-        finally:
-            setattr(baselines, name, old)
+            seed = seed_sequence("table2", {"n_noise": value}, 0)
+            setting, fn = {"method": "trees", "n_noise": value}, baselines.run_table2
+        return fn(setting, np.random.default_rng(seed), trees_iterations=iterations)
 
     rows = []
     for n in mc_sizes:
