@@ -123,8 +123,7 @@ def relevance_rows(records, which: str = "directions") -> list[dict]:
     rows = []
     ks = sorted({r["setting"]["n_noise"] for r in records})
     for k in ks:
-        shares, weights = _pooled([r for r in records if r["setting"]["n_noise"] == k], which)
-        mean = weights @ shares / weights.sum()
+        shares, weights, mean = _pooled([r for r in records if r["setting"]["n_noise"] == k], which)
         row = {"n_noise": k, "of": which, "fields": int(shares.shape[0]), "uniform": 1.0 / shares.shape[1]}
         row |= dict.fromkeys(input_names(2 + max(ks)))  # the same columns for every problem
         row |= {name: float(v) for name, v in zip(input_names(shares.shape[1]), mean)}
@@ -139,10 +138,11 @@ def input_names(n_in: int) -> list[str]:
 
 
 def _pooled(records, which):
-    """All fields of all actions and runs: (shares (K, n_in), data (K,))."""
+    """All fields of all actions and runs: shares (K, n_in), data (K,), and their data-weighted mean (n_in,)."""
     parts = [(np.asarray(a[which], dtype=float).reshape(-1, 2 + r["setting"]["n_noise"]), np.asarray(a["n_data"], dtype=float))
              for r in records for a in r["result"]["relevance"]]
-    return np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+    shares, weights = np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+    return shares, weights, weights @ shares / weights.sum()
 
 
 def plot_relevance(records, which: str = "directions", axes=None, title: str = ""):
@@ -154,8 +154,7 @@ def plot_relevance(records, which: str = "directions", axes=None, title: str = "
         _, axes = plt.subplots(1, 2, figsize=(12, 4.2))
     width = 0.8 / len(ks)
     for i, k in enumerate(ks):
-        shares, weights = _pooled([r for r in records if r["setting"]["n_noise"] == k], which)
-        mean = weights @ shares / weights.sum()
+        shares, weights, mean = _pooled([r for r in records if r["setting"]["n_noise"] == k], which)
         x = np.arange(shares.shape[1]) + (i - (len(ks) - 1) / 2) * width
         axes[0].bar(x, mean, width, color=f"C{i}", label=f"{k} noise problem{'s' if k > 1 else ''}")
         axes[0].hlines(1 / shares.shape[1], x[0] - width / 2, x[-1] + width / 2, color=f"C{i}", ls=":", lw=1)
