@@ -52,7 +52,7 @@ class ConstantDPlan:
         self.row_D = checked["no_rows"] if rows is None else rows
         (self.birth, self.template, self.final_slot, self.n_final, self.n_pruned,
          self.upd_start, self.upd_sample, self.upd_w, self.trusted,
-         self.field_D) = _structure(self.X, self.par, self.init, self.row_D)
+         self.field_D) = _structure(K.dims(self.X.shape[1]), self.X, self.par, self.init, self.row_D)
         self.n_fields = self.birth.shape[0]
         # the fields born from each template, in order of birth
         has = self.template >= 0
@@ -71,7 +71,7 @@ class ConstantDPlan:
         store.reserve(self.n_final + 1)  # one spare slot for fields that get pruned
         scratch = model._ensure_checked()["scratch"]
         snaps = (np.empty(self.n_fields, dtype=np.int64), np.empty(self.n_fields))
-        _replay(self.X, y, self.birth, self.template, self.final_slot, self.upd_start, self.upd_sample,
+        _replay(K.dims(self.X.shape[1]), self.X, y, self.birth, self.template, self.final_slot, self.upd_start, self.upd_sample,
                 self.upd_w, self.child_start, self.children, *snaps, *store.arrays(), self.par, self.init, *scratch,
                 self.row_D)
         store.count[L.N_RFS] = self.n_final
@@ -96,12 +96,12 @@ class PredictionCache:
         metrics[plan.final_slot[alive]] = plan.field_D[alive]
         trusted[plan.final_slot[alive]] = plan.trusted[alive]
         self.Z = Z
-        self.start, self.slot, self.w = _activations(Z, centres, metrics, trusted, plan.init[L.INIT_D], plan.par, cutoff)
+        self.start, self.slot, self.w = _activations(K.dims(Z.shape[1]), Z, centres, metrics, trusted, plan.init[L.INIT_D], plan.par, cutoff)
 
     def predict(self, model: LWPR) -> np.ndarray:
         store = model.stores_[0]
         out = np.empty(self.Z.shape[0])
-        _predict_cached(self.Z, self.start, self.slot, self.w, *store.arrays(), out)
+        _predict_cached(K.dims(self.Z.shape[1]), self.Z, self.start, self.slot, self.w, *store.arrays(), out)
         return out
 
 
@@ -111,13 +111,14 @@ def applies(model) -> bool:
 
 
 @K.jit
-def _structure(X, par, init, row_D):
+def _structure(dims, X, par, init, row_D):
     """Births, templates, prunings and activations, by the rules of ``step``.
 
     Every field keeps the metric it was born with: ``init_D`` (copied from
     template to template), or the diagonal ``row_D[birth]`` when given.
     """
-    n, n_in = X.shape
+    n = X.shape[0]
+    n_in = len(dims)
     diag_only = par[L.DIAG_ONLY] != 0.0
     kernel = int(par[L.KERNEL])
     tau = par[L.TAU_LAMBDA]
@@ -231,7 +232,7 @@ def _grow_float(a):
 
 
 @K.jit_no_refcount
-def _replay(X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, child_start, children,
+def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, child_start, children,
             snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres, row_D):
     """Every field's regressions, field after field, in order of birth.
 
@@ -240,7 +241,8 @@ def _replay(X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, chi
     taken while the template is replayed (templates are always older).
     """
     n_ids = birth.shape[0]
-    n, n_in = X.shape
+    n = X.shape[0]
+    n_in = len(dims)
     tau = par[L.TAU_LAMBDA]
     lam_inf = par[L.FINAL_LAMBDA] * (1.0 - tau)
     spare = nreg.shape[0] - 1
@@ -251,11 +253,11 @@ def _replay(X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, chi
         t = template[f]
         x0 = X[b]
         if t < 0:
-            K.init_rf(k, x0, y[b], -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
+            K.init_rf(n_in, k, x0, y[b], -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
         else:
             # init_rf with a template copies its metric (init_D here; row_D[b]
             # overrides both), its number of projections and its offset at birth
-            K.init_rf(k, x0, 0.0, -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
+            K.init_rf(n_in, k, x0, 0.0, -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
             nr = snap_nreg[f]
             scal[k, L.BETA0] = snap_beta0[f]
             for j in range(nr):
@@ -277,8 +279,8 @@ def _replay(X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, chi
             w = upd_w[e]
             x = X[row]
             scal[k, L.W] = w
-            ymz = K.update_means(k, x, y[row], w, vec, proj, scal, xmz)
-            K.update_regression(k, xmz, ymz, w, pvec, proj, scal, nreg, xres, e_cv, s, xu)
+            ymz = K.update_means(n_in, k, x, y[row], w, vec, proj, scal, xmz)
+            K.update_regression(n_in, k, xmz, ymz, w, pvec, proj, scal, nreg, xres, e_cv, s, xu)
             K.maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in)
             for j in range(nreg[k]):
                 proj[k, L.N_DATA, j] = proj[k, L.N_DATA, j] * proj[k, L.LAM, j] + 1.0
@@ -293,9 +295,10 @@ def _replay(X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, chi
 
 
 @K.jit
-def _activations(Z, centres, metrics, trusted, D, par, cutoff):
+def _activations(dims, Z, centres, metrics, trusted, D, par, cutoff):
     """For each row of Z, the trusted fields activated above ``cutoff`` (CSR)."""
-    n, n_in = Z.shape
+    n = Z.shape[0]
+    n_in = len(dims)
     K_ = centres.shape[0]
     diag_only = par[L.DIAG_ONLY] != 0.0
     kernel = int(par[L.KERNEL])
@@ -336,9 +339,9 @@ def _activations(Z, centres, metrics, trusted, D, par, cutoff):
 
 
 @K.jit
-def _predict_cached(Z, start, slots, ws, mat, pvec, proj, vec, scal, nreg, count, out):
+def _predict_cached(dims, Z, start, slots, ws, mat, pvec, proj, vec, scal, nreg, count, out):
     """Eq. (9) from cached activations, with the arithmetic of predict_rows."""
-    n_in = Z.shape[1]
+    n_in = len(dims)
     slopes = K.local_slopes(pvec, proj, nreg, count, n_in)
     for row in range(Z.shape[0]):
         z = Z[row]

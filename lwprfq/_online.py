@@ -42,7 +42,7 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
     row = 0
     while row < S.shape[0]:
         fields = tuple(tuple(getattr(st, f) for st in stores) for f in L.RFStore.FIELDS)
-        row, full = _pass(S, A, R, S2, terminal, gamma, CUTOFF, *fields, checked["par"], checked["init"], row, *scratch,
+        row, full = _pass(checked["dims"], S, A, R, S2, terminal, gamma, CUTOFF, *fields, checked["par"], checked["init"], row, *scratch,
                           np.zeros((0, n_in)))
         if full >= 0:
             stores[full].reserve(1)
@@ -51,8 +51,9 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
 
 
 @K.jit_no_refcount
-def _pass(S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start, ws_mats, ws_vecs, ws_xres, no_rows):
+def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start, ws_mats, ws_vecs, ws_xres, no_rows):
     n = S.shape[0]
+    n_in = len(dims)
     n_act = len(mats)
     scratch = K.scratch_views(ws_mats, ws_vecs, ws_xres)
     # predict_one's work arrays: free rows of step()'s scratch between steps
@@ -62,11 +63,11 @@ def _pass(S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs,
         if not T[row]:
             best = -np.inf
             for b in range(n_act):
-                qb = K.predict_one(S2[row], cutoff, mats[b], pvecs[b], projs[b], vecs[b], scals[b], nregs[b], counts[b], par, dx, s, xu)
+                qb = K.predict_one(n_in, S2[row], cutoff, mats[b], pvecs[b], projs[b], vecs[b], scals[b], nregs[b], counts[b], par, dx, s, xu)
                 best = max(best, qb)
             target += gamma * best
         a = A[row]
         if counts[a][L.N_RFS] >= nregs[a].shape[0]:
             return row, a
-        K.step(S[row], target, mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a], counts[a], par, init, scratch, no_rows, 0)
+        K.step(n_in, S[row], target, mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a], counts[a], par, init, scratch, no_rows, 0)
     return n, -1

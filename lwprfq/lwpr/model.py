@@ -269,6 +269,7 @@ class LWPR:
             "init": init,
             "norm_in": _positive_vector(self.norm_in, n, "norm_in"),
             "norm_out": _positive_vector(self.norm_out, n_out, "norm_out"),
+            "dims": K.dims(n),
             "scratch": K.new_scratch(n),
             "no_rows": np.zeros((0, n)),
         }
@@ -454,10 +455,11 @@ class LWPR:
         store = self.stores_[0]
         args = (checked["norm_in"], checked["norm_out"][0])
         tail = (checked["par"], checked["init"], *checked["scratch"], checked["no_rows"])
-        status, yp = K.update_single(x, y, *args, *store.arrays(), *tail)
+        dims = checked["dims"]
+        status, yp = K.update_single(dims, x, y, *args, *store.arrays(), *tail)
         if status == 2:
             store.reserve(1)
-            status, yp = K.update_single(x, y, *args, *store.arrays(), *tail)
+            status, yp = K.update_single(dims, x, y, *args, *store.arrays(), *tail)
         if status == 1:
             as_float_array(x, "x", 1)  # names the bad entry
             raise ValueError(f"y must be finite, got {y!r}")
@@ -547,7 +549,7 @@ class LWPR:
             row = 0
             while row < X.shape[0]:
                 store.reserve(1)
-                row = K.update_rows(Xn, yo, row, *store.arrays(), checked["par"], checked["init"], out,
+                row = K.update_rows(checked["dims"], Xn, yo, row, *store.arrays(), checked["par"], checked["init"], out,
                                     *checked["scratch"], row_D)
             yp[:, o] = out
         self.n_data_ += X.shape[0]
@@ -601,7 +603,7 @@ class LWPR:
         for o, (store, gathered) in enumerate(zip(self.stores_, self._gathered())):
             yo = np.empty(n)
             co = np.empty(n)
-            K.predict_rows(Xn, cutoff, *gathered, store.pvec, store.proj, store.scal, store.nreg,
+            K.predict_rows(checked["dims"], Xn, cutoff, *gathered, store.pvec, store.proj, store.scal, store.nreg,
                            checked["par"], bool(return_conf), yo, co)
             out[:, o] = yo
             conf[:, o] = co
