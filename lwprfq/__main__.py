@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
 
 def main(argv=None) -> int:
@@ -51,10 +50,7 @@ def main(argv=None) -> int:
         unknown = set(names) - set(EXPERIMENTS)
         if unknown:
             parser.error(f"unknown experiment(s) {sorted(unknown)}; choose from {sorted(EXPERIMENTS)}")
-        for name in names:
-            t0 = time.perf_counter()
-            EXPERIMENTS[name](n_jobs=args.n_jobs, results_dir=args.results)
-            print(f"{name}: done in {time.perf_counter() - t0:.0f} s", flush=True)
+        print(_reproduce(EXPERIMENTS, names, args.n_jobs, args.results), flush=True)
     from .report import update_readme, write_all
 
     written = write_all(args.results, args.out)
@@ -62,6 +58,23 @@ def main(argv=None) -> int:
     if args.out == "paper_figures" and update_readme("README.md", args.results):
         print("updated the results section of README.md")
     return 0
+
+
+def _reproduce(experiments, names, n_jobs, results_dir) -> str:
+    """Run the named experiments' tasks in one schedule; the summary of what it cost."""
+    from .experiments.runner import run_groups
+
+    groups = [g for name in names for g in experiments[name].groups()]
+    stats = {}
+    run_groups(groups, results_dir, n_jobs, stats=stats)
+    wall = stats.pop("wall")
+    rows = [f"{'experiment':<36}{'computed':>9}{'task s':>10}{'done at s':>11}"]
+    for experiment, entry in stats.items():
+        rows.append(f"{experiment:<36}{entry['computed']:>9}{entry['task_seconds']:>10.0f}{entry['finished']:>11.0f}")
+    busy = sum(e["task_seconds"] for e in stats.values())
+    rows.append(f"total: {wall:.0f} s of wall time on {n_jobs} workers; task time / wall time = "
+                f"{busy / wall if wall > 0 else 0.0:.2f}")
+    return "\n".join(rows)
 
 
 if __name__ == "__main__":

@@ -116,3 +116,41 @@ def test_records_keep_lists_of_numbers_on_one_line(tmp_path):
     text = next(tmp_path.glob("layout/*/run_000.json")).read_text()
     assert '[0.25, 0.75]' in text and '"x": [1, -2e-05]' in text and '"a",\n' in text
     assert json.loads(text) == record and record["result"]["shares"] == [[0.25, 0.75], [1.0, 0.0]]
+
+
+STARTED = []
+
+
+def logged_run(setting, rng):
+    STARTED.append(setting["x"])
+    return toy_run(setting, rng)
+
+
+def test_tasks_run_longest_first_across_groups_and_records_keep_group_order(tmp_path, monkeypatch):
+    costs = {("a", "x=1"): 1.0, ("a", "x=2"): 30.0, ("b", "x=3"): 10.0}
+    monkeypatch.setattr(runner, "_recorded_seconds", lambda folder: (costs, {"b": 5.0}))
+    groups = [runner.Group("a", logged_run, ({"x": 1}, {"x": 2}), 1),
+              runner.Group("b", logged_run, ({"x": 3}, {"x": 4}), 1)]
+    STARTED.clear()
+    stats = {}
+    records = runner.run_groups(groups, tmp_path, n_jobs=1, progress=False, stats=stats)
+    assert STARTED == [2, 3, 4, 1]  # 30 s, 10 s, b's median 5 s, 1 s
+    assert [(r["experiment"], r["setting"]["x"]) for r in records] == [("a", 1), ("a", 2), ("b", 3), ("b", 4)]
+    assert stats["a"]["computed"] == 2 and stats["b"]["computed"] == 2 and stats["wall"] > 0
+    assert stats["a"]["finished"] <= stats["wall"] and stats["a"]["task_seconds"] >= 0
+
+
+def test_an_experiment_exposes_its_groups_without_running_them(tmp_path):
+    groups = paper.mountain_car.groups(d_values=(5.0,), penalties=(1e-4,), sizes=(10,))
+    assert [(g.experiment, g.n_runs, len(g.tasks())) for g in groups] == [
+        ("mountain_car_constant_D", paper.MC_RUNS_CONSTANT, paper.MC_RUNS_CONSTANT),
+        ("mountain_car_learning_D", paper.MC_RUNS_LEARNING, paper.MC_RUNS_LEARNING)]
+    assert not list(tmp_path.iterdir())
+
+
+def test_expected_seconds_come_from_the_committed_records():
+    path = runner.DEFAULT_RESULTS / "table2" / "n_noise=4" / "run_000.json"
+    if not path.exists():
+        pytest.skip("committed records not present")
+    slow, fast = (runner.Task("table2", (("n_noise", k),), 0) for k in (4, 1))
+    assert runner.expected_seconds(slow) > runner.expected_seconds(fast) > 0

@@ -23,7 +23,7 @@ from ..baselines import LSPI, ExtraTrees, box_features, pendulum_features, requi
 from ..envs import MountainCar
 from ..fitted_q import FittedQ
 from . import paper
-from .runner import run_tasks
+from .runner import Group, experiment
 
 METHODS = ("trees", "lspi")
 TREES_TABLE1_ITERATIONS = paper.TABLE1_MAX_ITERATIONS  # as LWPR: stops at the first balancing policy
@@ -73,36 +73,43 @@ def _runnable(methods) -> tuple:
     return tuple(m for m in methods if m != "trees" or trees_available())
 
 
-def table1(methods=METHODS, sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS, n_jobs=2, results_dir=None,
-           progress=None):
+def _table1_seed(setting):
+    return "table1", {"variant": "constant_D", "n_trajectories": setting["n_trajectories"]}
+
+
+def _mountain_car_seed(setting):
+    return "mountain_car_constant_D", {"d": 25.0, "n_trajectories": setting["n_trajectories"]}
+
+
+def _table2_seed(setting):
+    return "table2", {"n_noise": setting["n_noise"]}
+
+
+@experiment
+def table1(methods=METHODS, sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS):
     """Table I for the baselines (methods that cannot run here are left out)."""
-    settings = [{"method": m, "n_trajectories": n} for m in _runnable(methods) for n in sizes]
-    return run_tasks("table1_baselines", run_table1, settings, n_runs, results_dir, n_jobs, progress,
-                     seed_of=lambda s: ("table1", {"variant": "constant_D", "n_trajectories": s["n_trajectories"]}))
+    settings = tuple({"method": m, "n_trajectories": n} for m in _runnable(methods) for n in sizes)
+    return [Group("table1_baselines", run_table1, settings, n_runs, _table1_seed)]
 
 
+@experiment
 def mountain_car(methods=METHODS, sizes=paper.MC_SIZES, trees_sizes=TREES_MC_SIZES, n_runs_lspi=paper.MC_RUNS_CONSTANT,
-                 n_runs_trees=TREES_MC_RUNS, n_jobs=2, results_dir=None, progress=None):
+                 n_runs_trees=TREES_MC_RUNS):
     """Figures 1 and 3's criteria for the baselines, on figure 1's d = 25 data."""
-    def seed_of(s):
-        return "mountain_car_constant_D", {"d": 25.0, "n_trajectories": s["n_trajectories"]}
-
-    records = []
+    groups = []
     for method in _runnable(methods):
         grid, runs = (trees_sizes, n_runs_trees) if method == "trees" else (sizes, n_runs_lspi)
-        settings = [{"method": method, "n_trajectories": n} for n in grid]
-        records += run_tasks("mountain_car_baselines", run_mountain_car, settings, runs, results_dir, n_jobs,
-                             progress, seed_of=seed_of)
-    return records
+        settings = tuple({"method": method, "n_trajectories": n} for n in grid)
+        groups.append(Group("mountain_car_baselines", run_mountain_car, settings, runs, _mountain_car_seed))
+    return groups
 
 
-def table2(methods=METHODS, noise=paper.TABLE2_NOISE, n_runs_lspi=paper.TABLE2_RUNS, n_runs_trees=TREES_TABLE2_RUNS,
-           n_jobs=2, results_dir=None, progress=None):
+@experiment
+def table2(methods=METHODS, noise=paper.TABLE2_NOISE, n_runs_lspi=paper.TABLE2_RUNS, n_runs_trees=TREES_TABLE2_RUNS):
     """Table II for the baselines, on Table II's data."""
-    records = []
+    groups = []
     for method in _runnable(methods):
         runs = n_runs_trees if method == "trees" else n_runs_lspi
-        settings = [{"method": method, "n_noise": k} for k in noise]
-        records += run_tasks("table2_baselines", run_table2, settings, runs, results_dir, n_jobs, progress,
-                             seed_of=lambda s: ("table2", {"n_noise": s["n_noise"]}))
-    return records
+        settings = tuple({"method": method, "n_noise": k} for k in noise)
+        groups.append(Group("table2_baselines", run_table2, settings, runs, _table2_seed))
+    return groups

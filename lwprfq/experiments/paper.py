@@ -3,7 +3,8 @@
 Each ``run_*`` function is one run: it takes a setting and a generator and
 returns a JSON-serialisable result.  Each experiment function takes its grid
 (the protocol's by default), the number of runs, ``n_jobs`` and a results
-folder, and returns the records (see :mod:`lwprfq.experiments.runner`).
+folder, and returns the records; its ``.groups(...)`` gives the tasks
+without running them (see :mod:`lwprfq.experiments.runner`).
 The constants below are the protocol's settings; those marked [choice] are
 not fixed by the paper.
 """
@@ -17,7 +18,7 @@ from ..evaluation import average_length, bellman_residual, steps_to_goal
 from ..fitted_q import FittedQ, OnlineFittedQ
 from ..regressors import LWPRRegressor
 from ..transitions import random_trajectories
-from .runner import run_tasks
+from .runner import Group, experiment
 
 GAMMA = 0.95  # [ref] both problems
 
@@ -103,9 +104,11 @@ def _balance_run(setting: dict, rng: np.random.Generator, build) -> dict:
     }
 
 
-def table1(variants=TABLE1_VARIANTS, sizes=TABLE1_SIZES, n_runs=TABLE1_RUNS, n_jobs=2, results_dir=None, progress=None):
-    settings = [{"variant": v, "n_trajectories": n} for v in variants for n in sizes]
-    return run_tasks("table1", run_table1, settings, n_runs, results_dir, n_jobs, progress)
+@experiment
+def table1(variants=TABLE1_VARIANTS, sizes=TABLE1_SIZES, n_runs=TABLE1_RUNS):
+    """Table I: the three variants at each training-set size."""
+    settings = tuple({"variant": v, "n_trajectories": n} for v in variants for n in sizes)
+    return [Group("table1", run_table1, settings, n_runs)]
 
 
 # ----------------------------------------------------------------------------
@@ -143,14 +146,14 @@ def _goal_run(setting: dict, rng: np.random.Generator, build) -> dict:
     }
 
 
+@experiment
 def mountain_car(d_values=MC_D, penalties=MC_PENALTIES, sizes=MC_SIZES, n_runs_constant=MC_RUNS_CONSTANT,
-                 n_runs_learning=MC_RUNS_LEARNING, n_jobs=2, results_dir=None, progress=None):
+                 n_runs_learning=MC_RUNS_LEARNING):
     """Figures 1 and 3 (constant D, a curve per d) and 2 and 4 (learning D, a curve per P)."""
-    constant = [{"d": d, "n_trajectories": n} for d in d_values for n in sizes]
-    learning = [{"penalty": p, "n_trajectories": n} for p in penalties for n in sizes]
-    records = run_tasks("mountain_car_constant_D", run_mountain_car, constant, n_runs_constant, results_dir, n_jobs, progress)
-    records += run_tasks("mountain_car_learning_D", run_mountain_car, learning, n_runs_learning, results_dir, n_jobs, progress)
-    return records
+    constant = tuple({"d": d, "n_trajectories": n} for d in d_values for n in sizes)
+    learning = tuple({"penalty": p, "n_trajectories": n} for p in penalties for n in sizes)
+    return [Group("mountain_car_constant_D", run_mountain_car, constant, n_runs_constant),
+            Group("mountain_car_learning_D", run_mountain_car, learning, n_runs_learning)]
 
 
 # ----------------------------------------------------------------------------
@@ -192,9 +195,10 @@ def _relevance_record(model) -> dict:
     return record
 
 
-def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS, n_jobs=2, results_dir=None, progress=None):
-    settings = [{"n_noise": k} for k in noise]
-    return run_tasks("table2", run_table2, settings, n_runs, results_dir, n_jobs, progress)
+@experiment
+def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS):
+    """Table II: the pendulum with each number of noise problems."""
+    return [Group("table2", run_table2, tuple({"n_noise": k} for k in noise), n_runs)]
 
 
 # ----------------------------------------------------------------------------
@@ -232,7 +236,8 @@ def run_heuristic(setting: dict, rng: np.random.Generator) -> dict:
     return _balance_run(setting, rng, lambda data: _heuristic_learner(setting, data, TABLE1_MAX_ITERATIONS, TABLE1_PENALTY))
 
 
-def d_heuristic(factors=HEUR_FACTORS, modes=HEUR_MODES, mc_sizes=HEUR_MC_SIZES, n_jobs=2, results_dir=None, progress=None):
+@experiment
+def d_heuristic(factors=HEUR_FACTORS, modes=HEUR_MODES, mc_sizes=HEUR_MC_SIZES):
     """The heuristic against the constant-d grid (whose mountain-car runs are figure 1's)."""
     mc = [{"problem": "mountain_car", "method": m, "factor": f, "n_trajectories": n}
           for m in modes for f in factors for n in mc_sizes]
@@ -244,8 +249,6 @@ def d_heuristic(factors=HEUR_FACTORS, modes=HEUR_MODES, mc_sizes=HEUR_MC_SIZES, 
               "n_trajectories": HEUR_PENDULUM_SIZE}]
     pend += [{"problem": "pendulum", "method": "grid", "d": d, "n_trajectories": HEUR_PENDULUM_SIZE}
              for d in HEUR_PENDULUM_D]
-    records = run_tasks("d_heuristic_mountain_car", run_heuristic, mc, HEUR_MC_RUNS, results_dir, n_jobs, progress)
-    records += run_tasks("d_heuristic_mountain_car_learning", run_heuristic, mc_learning, HEUR_LEARNING_RUNS,
-                         results_dir, n_jobs, progress)
-    records += run_tasks("d_heuristic_pendulum", run_heuristic, pend, HEUR_PENDULUM_RUNS, results_dir, n_jobs, progress)
-    return records
+    return [Group("d_heuristic_mountain_car", run_heuristic, tuple(mc), HEUR_MC_RUNS),
+            Group("d_heuristic_mountain_car_learning", run_heuristic, tuple(mc_learning), HEUR_LEARNING_RUNS),
+            Group("d_heuristic_pendulum", run_heuristic, tuple(pend), HEUR_PENDULUM_RUNS)]

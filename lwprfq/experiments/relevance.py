@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import paper
-from .runner import run_tasks
+from .runner import Group, experiment
 
 #: [choice] Fitted-Q fits fresh models at every iteration, so each model
 #: learns its metrics in one pass whatever the iteration; a few iterations
@@ -30,7 +30,11 @@ def run_learning_D(setting: dict, rng: np.random.Generator) -> dict:
     return result
 
 
-def relevance_learning_D(noise=paper.TABLE2_NOISE, n_runs=RUNS, n_jobs=2, results_dir=None, progress=None):
-    settings = [{"n_noise": k} for k in noise]
-    return run_tasks("relevance_learning_D", run_learning_D, settings, n_runs, results_dir, n_jobs, progress,
-                     seed_of=lambda s: ("table2", {"n_noise": s["n_noise"]}))
+def _table2_seed(setting):
+    return "table2", {"n_noise": setting["n_noise"]}
+
+
+@experiment
+def relevance_learning_D(noise=paper.TABLE2_NOISE, n_runs=RUNS):
+    """Learning-D Fitted-Q on Table II's data, one run per number of noise problems."""
+    return [Group("relevance_learning_D", run_learning_D, tuple({"n_noise": k} for k in noise), n_runs, _table2_seed)]

@@ -6,13 +6,16 @@ and writes its record, atomically, as soon as it finishes:
 ``<results_dir>/<experiment>/<setting>/run_<r>.json``.  A rerun skips the
 records already on disk, so an interrupted experiment resumes where it
 stopped and a finished one reloads at once; no record depends on how many
-workers made it.  The joblib backend is never fixed here:
+workers made it.  The tasks still to run are handed out longest first (by
+the times of the committed records), so that the workers stay busy to the
+end.  The joblib backend is never fixed here:
 ``with joblib.parallel_config(backend="dask"): ...`` runs the same tasks on a
 Dask cluster.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
@@ -21,6 +24,7 @@ import time
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 from joblib import Parallel, delayed
@@ -82,14 +86,62 @@ def _quiet() -> bool:
     return bool(os.environ.get("CI")) or bool(os.environ.get("LWPRFQ_QUIET"))
 
 
+@dataclass(frozen=True)
+class Group:
+    """The runs of one experiment: ``run_fn(setting, rng)`` for every setting, ``n_runs`` times.
+
+    ``seed_of(setting) -> (experiment, setting)`` makes the runs use the
+    seeds of that other experiment's setting, hence the same data (how the
+    baselines share the transitions of the LWPR runs they sit beside).
+    """
+
+    experiment: str
+    run_fn: Callable
+    settings: tuple
+    n_runs: int
+    seed_of: Callable | None = None
+
+    def tasks(self) -> list[Task]:
+        def task(setting, run):
+            other = None if self.seed_of is None else self.seed_of(setting)
+            shared = None if other is None else (other[0], tuple(sorted(other[1].items())))
+            return Task(self.experiment, tuple(sorted(setting.items())), run, shared)
+
+        return [task(s, r) for s in self.settings for r in range(self.n_runs)]
+
+
+def experiment(build):
+    """An experiment from ``build(**grid) -> list[Group]``.
+
+    The result runs the groups with :func:`run_groups` and returns their
+    records; ``build`` stays reachable as ``.groups`` so that ``python -m
+    lwprfq reproduce`` can schedule the tasks of every experiment together.
+    """
+
+    @functools.wraps(build)
+    def run(*args, n_jobs: int = 2, results_dir=None, progress=None, **kwargs) -> list[dict]:
+        return run_groups(build(*args, **kwargs), results_dir, n_jobs, progress)
+
+    run.groups = build
+    return run
+
+
 def run_tasks(experiment: str, run_fn, settings: list[dict], n_runs: int, results_dir=None, n_jobs: int = 2,
               progress=None, seed_of=None) -> list[dict]:
     """Run ``run_fn(setting, rng) -> dict`` for every setting and run; return all records.
 
+    The one-group case of :func:`run_groups` (see :class:`Group` for
+    ``seed_of``).
+    """
+    return run_groups([Group(experiment, run_fn, tuple(settings), n_runs, seed_of)], results_dir, n_jobs, progress)
+
+
+def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=None) -> list[dict]:
+    """Run every task of ``groups`` not yet on disk, longest first; return all records in group order.
+
     Parameters
     ----------
-    run_fn : picklable callable
-        One run; its result must be JSON-serialisable.
+    groups : list of :class:`Group`
     results_dir : path, optional
         Defaults to :func:`default_results_dir`.
     n_jobs : int
@@ -97,32 +149,70 @@ def run_tasks(experiment: str, run_fn, settings: list[dict], n_runs: int, result
     progress : bool or None
         Show a progress bar; None shows one unless the ``CI`` or
         ``LWPRFQ_QUIET`` environment variable is set.
-    seed_of : callable, optional
-        ``seed_of(setting) -> (experiment, setting)``: run with the seeds of
-        that other experiment's setting, hence on the same data (how the
-        baselines share the transitions of the LWPR runs they sit beside).
+    stats : dict, optional
+        Filled with the schedule's figures: ``wall`` seconds, and per
+        experiment the tasks ``computed``, the sum of their ``task_seconds``
+        and the wall time at which its last one ``finished``.
+
+    The tasks are handed to the workers in decreasing order of their
+    expected duration (:func:`expected_seconds`), so that no long run is
+    left to finish alone while the other workers idle.
     """
     results_dir = Path(results_dir) if results_dir is not None else default_results_dir()
-
-    def task(setting, run):
-        other = None if seed_of is None else seed_of(setting)
-        shared = None if other is None else (other[0], tuple(sorted(other[1].items())))
-        return Task(experiment, tuple(sorted(setting.items())), run, shared)
-
-    tasks = [task(s, r) for s in settings for r in range(n_runs)]
+    tasks = [t for g in groups for t in g.tasks()]
+    run_fn = {g.experiment: g.run_fn for g in groups}
     todo = [t for t in tasks if not record_path(results_dir, t).exists()]
+    todo.sort(key=expected_seconds, reverse=True)  # stable: equal estimates keep their order
+    t0 = time.perf_counter()
+    if stats is not None:
+        stats.update({g.experiment: {"computed": 0, "task_seconds": 0.0, "finished": 0.0} for g in groups})
     if todo:
         show = (not _quiet()) if progress is None else progress
         from tqdm import tqdm
 
         # a notebook or log is no terminal: update the bar every few seconds only
         interval = 0.1 if sys.stderr.isatty() else 5.0
-        with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=experiment, disable=not show,
+        desc = ", ".join(dict.fromkeys(g.experiment for g in groups))
+        with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=desc, disable=not show,
                   mininterval=interval) as bar:
-            jobs = (delayed(execute)(run_fn, t, results_dir) for t in todo)
-            for _ in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(jobs):
+            jobs = (delayed(execute)(run_fn[t.experiment], t, results_dir) for t in todo)
+            for record in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(jobs):
                 bar.update()
+                if stats is not None:
+                    entry = stats[record["experiment"]]
+                    entry["computed"] += 1
+                    entry["task_seconds"] += record["meta"]["seconds"]
+                    entry["finished"] = time.perf_counter() - t0
+    if stats is not None:
+        stats["wall"] = time.perf_counter() - t0
     return [load_record(record_path(results_dir, t)) for t in tasks]
+
+
+def expected_seconds(task: Task) -> float:
+    """How long ``task`` should take: the median time of its setting in the committed records.
+
+    Falls back to the median of its experiment's records, then to one
+    second (a folder without records keeps the given order).  Only the
+    order of the estimates matters, for scheduling.
+    """
+    by_setting, by_experiment = _recorded_seconds(str(DEFAULT_RESULTS))
+    return by_setting.get((task.experiment, task.key), by_experiment.get(task.experiment, 1.0))
+
+
+@functools.lru_cache(maxsize=4)
+def _recorded_seconds(folder: str) -> tuple[dict, dict]:
+    """Median ``meta.seconds`` per (experiment, setting) and per experiment of the records in ``folder``."""
+    per_setting, per_experiment = {}, {}
+    for path in Path(folder).glob("*/*/run_*.json"):
+        try:
+            seconds = float(json.loads(path.read_text())["meta"]["seconds"])
+        except (OSError, ValueError, KeyError, TypeError):
+            continue  # an unreadable record only costs the schedule its estimate
+        experiment, key = path.parent.parent.name, path.parent.name
+        per_setting.setdefault((experiment, key), []).append(seconds)
+        per_experiment.setdefault(experiment, []).append(seconds)
+    med = lambda d: {k: float(np.median(v)) for k, v in d.items()}  # noqa: E731
+    return med(per_setting), med(per_experiment)
 
 
 def execute(run_fn, task: Task, results_dir) -> dict:
