@@ -144,3 +144,29 @@ def test_a_packed_forest_can_be_refitted():
     first = forest.fit(X, X[:, 0]).predict(X[:5])
     np.testing.assert_array_equal(forest.fit(X, X[:, 0]).predict(X[:5]), first)  # same seed, same forest
     np.testing.assert_allclose(forest.fit(X, -X[:, 0]).predict(X[:5]), -first)
+
+
+def test_lstdq_discounted_term_updated_where_the_policy_changed_equals_its_recomputation():
+    from lwprfq.baselines import lspi
+
+    rng = np.random.default_rng(3)
+    F, G = rng.uniform(size=(300, 7)), rng.uniform(size=(300, 7))
+    actions = rng.integers(0, 3, 300)
+    old, new = rng.integers(0, 3, 300), rng.integers(0, 3, 300)
+    new[:200] = old[:200]  # a third of the samples change their next action
+    D = lspi._greedy_part(F, G, actions, old, 3)
+    lspi._update_greedy_part(D, F, G, actions, old, new, 3)
+    np.testing.assert_allclose(D, lspi._greedy_part(F, G, actions, new, 3), rtol=1e-12, atol=1e-12)
+    uniform = lspi._uniform_part(F, G, actions, 3)
+    np.testing.assert_allclose(uniform, sum(lspi._greedy_part(F, G, actions, np.full(300, a), 3) for a in range(3)) / 3,
+                               rtol=1e-12)
+
+
+def test_rbf_basis_is_the_gaussian_of_the_scaled_distance():
+    f = GaussianRBF(np.array([[0.0, 1.0], [2.0, -1.0]]), sigma=[0.5, 2.0])
+    S = np.random.default_rng(0).normal(size=(5, 2))
+    z = (S[:, None, :] - f.centres[None]) / f.sigma
+    expected = np.column_stack([np.ones(5), np.exp(-0.5 * (z ** 2).sum(axis=2))])
+    np.testing.assert_allclose(f.basis(S), expected, rtol=1e-14)
+    with pytest.raises(ValueError, match="shape"):
+        f.basis(np.zeros((3, 3)))

@@ -154,3 +154,17 @@ def test_expected_seconds_come_from_the_committed_records():
         pytest.skip("committed records not present")
     slow, fast = (runner.Task("table2", (("n_noise", k),), 0) for k in (4, 1))
     assert runner.expected_seconds(slow) > runner.expected_seconds(fast) > 0
+
+
+def blas_threads_run(setting, rng):
+    from threadpoolctl import threadpool_info
+
+    return {"threads": sorted({p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"})}
+
+
+def test_every_task_runs_with_one_blas_thread_whatever_the_workers(tmp_path):
+    # LSPI's results depend on the BLAS's thread count; the runner fixes it
+    for n_jobs in (1, 2):
+        records = runner.run_tasks("blas", blas_threads_run, SETTINGS[:2], 1, tmp_path / str(n_jobs), n_jobs=n_jobs,
+                                   progress=False)
+        assert all(r["result"]["threads"] in ([1], []) for r in records)

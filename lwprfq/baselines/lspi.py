@@ -17,6 +17,11 @@ policy evaluated is the uniformly random one, in expectation (``phi(s',
 pi)`` is the mean over actions), so no tie-break decides it; the system is
 solved exactly, falling back to least squares (the minimum-norm solution)
 when ``A`` is singular, as with features that the data never excite.
+
+For speed, the discounted term of ``A`` is computed in full for the first
+greedy policy only; after that it is updated with the transitions whose
+greedy next action changed, which after the first few iterations are a few
+per cent (the result differs from a full recomputation only in rounding).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from numba import njit
 
 from ..fitted_q import _QBase
 
@@ -40,6 +46,11 @@ class GaussianRBF:
     centres : array (n_centres, state_dim)
     sigma : float or array (state_dim,)
         The width, per state dimension if an array.
+
+    Centres on a grid (:meth:`grid`) are evaluated as products of
+    per-dimension Gaussians, ``exp(-z_1^2 / 2) * exp(-z_2^2 / 2) * ...``:
+    the same function, with ``state_dim * len(axis)`` exponentials per state
+    instead of one per centre (730 Gaussians in 6-D: 18 instead of 729).
     """
 
     def __init__(self, centres, sigma=1.0):
@@ -47,12 +58,16 @@ class GaussianRBF:
         self.sigma = np.broadcast_to(np.asarray(sigma, dtype=np.float64), self.centres.shape[1:]).copy()
         if not (self.sigma > 0).all():
             raise ValueError(f"sigma must be positive, got {sigma!r}")
+        self.axes = None  # set by grid(): the centres are their Cartesian product
 
     @classmethod
     def grid(cls, axes, sigma=1.0) -> "GaussianRBF":
         """Centres on the Cartesian product of the 1-D ``axes`` (the first varying slowest)."""
-        mesh = np.meshgrid(*[np.asarray(a, dtype=np.float64) for a in axes], indexing="ij")
-        return cls(np.column_stack([m.ravel() for m in mesh]), sigma)
+        axes = [np.asarray(a, dtype=np.float64).ravel() for a in axes]
+        mesh = np.meshgrid(*axes, indexing="ij")
+        features = cls(np.column_stack([m.ravel() for m in mesh]), sigma)
+        features.axes = axes
+        return features
 
     @property
     def state_dim(self) -> int:
@@ -64,9 +79,21 @@ class GaussianRBF:
 
     def basis(self, S) -> np.ndarray:
         """(n, n_basis): the per-action block of features of each state."""
-        S = np.asarray(S, dtype=np.float64)
-        z = (S[:, None, :] - self.centres[None, :, :]) / self.sigma
-        return np.column_stack([np.ones(S.shape[0]), np.exp(-0.5 * np.einsum("nkj,nkj->nk", z, z))])
+        S = np.ascontiguousarray(S, dtype=np.float64)
+        if S.ndim != 2 or S.shape[1] != self.state_dim:
+            raise ValueError(f"states must have shape (n, {self.state_dim}), got {S.shape}")
+        out = np.empty((S.shape[0], self.n_basis))
+        out[:, 0] = 1.0
+        if self.axes is None:
+            out[:, 1:] = np.exp(-0.5 * _scaled_sq_distances(S, self.centres, self.sigma))
+            return out
+        # the grid's Gaussians factorise: outer products of per-dimension factors, first axis slowest
+        prod = np.ones((S.shape[0], 1))
+        for j, axis in enumerate(self.axes):
+            factor = np.exp(-0.5 * ((S[:, j:j + 1] - axis[None, :]) / self.sigma[j]) ** 2)
+            prod = (prod[:, :, None] * factor[:, None, :]).reshape(S.shape[0], -1)
+        out[:, 1:] = prod
+        return out
 
     def __repr__(self) -> str:
         return f"GaussianRBF({self.centres.shape[0]} centres in {self.state_dim}-D)"
@@ -130,17 +157,20 @@ class LSPI(_QBase):
         m, k = T.n_actions, self.features.n_basis
         A_fixed, b = _fixed_part(F, T.actions, T.rewards, m)
         G = F2 * (self.gamma * (~T.terminal))[:, None]  # gamma phi(s'), zero after a terminal step
-        next_policy = np.full((len(T), m), 1.0 / m)  # the uniformly random policy first
+        discounted = _uniform_part(F, G, T.actions, m)  # the uniformly random policy first
+        greedy = None
         W = np.zeros((m, k))
         self.history_, self.stopped_by_ = [], None
         for it in range(1, self.max_iterations + 1):
             t0 = time.perf_counter()
-            A = A_fixed - _discounted_part(F, G, T.actions, next_policy)
-            W_new = _solve(A, b).reshape(m, k)
+            W_new = _solve(A_fixed - discounted, b).reshape(m, k)
             delta, W = float(np.abs(W_new - W).max()), W_new
             self.weights_ = W
-            greedy = np.argmax(F2 @ W.T, axis=1)
-            next_policy = np.eye(m)[greedy]
+            previous, greedy = greedy, np.argmax(F2 @ W.T, axis=1)
+            if previous is None:
+                discounted = _greedy_part(F, G, T.actions, greedy, m)
+            else:
+                _update_greedy_part(discounted, F, G, T.actions, previous, greedy, m)
             if self._after_iteration(it, delta, time.perf_counter() - t0, callback):
                 break
         return self
@@ -161,25 +191,58 @@ def _fixed_part(F, actions, rewards, m):
     return A, b
 
 
-def _discounted_part(F, G, actions, next_policy):
-    """sum_i phi(s_i, a_i) gamma phi(s'_i, pi)^T, with pi(s'_i) a distribution over actions.
-
-    A greedy policy is one-hot: each sample then adds to one block only,
-    so the work is one pass over the samples whatever the number of actions.
-    """
-    m, k = next_policy.shape[1], F.shape[1]
+def _uniform_part(F, G, actions, m):
+    """sum_i phi(s_i, a_i) gamma phi(s'_i, pi)^T for the uniformly random pi: every next block gets 1/m."""
+    k = F.shape[1]
     out = np.zeros((m * k, m * k))
-    one_hot = np.isin(next_policy, (0.0, 1.0)).all()
     for a in range(m):
         rows = actions == a
-        Fa, Ga, Pa = F[rows], G[rows], next_policy[rows]
+        block = (F[rows].T @ G[rows]) / m
         for a2 in range(m):
-            if one_hot:
-                sel = Pa[:, a2] == 1.0
-                block = Fa[sel].T @ Ga[sel]
-            else:
-                block = Fa.T @ (Ga * Pa[:, a2:a2 + 1])
             out[a * k:(a + 1) * k, a2 * k:(a2 + 1) * k] = block
+    return out
+
+
+def _greedy_part(F, G, actions, greedy, m):
+    """sum_i phi(s_i, a_i) gamma phi(s'_i, greedy_i)^T: each sample adds to the one block (a_i, greedy_i)."""
+    k = F.shape[1]
+    out = np.zeros((m * k, m * k))
+    for a in range(m):
+        for a2 in range(m):
+            rows = (actions == a) & (greedy == a2)
+            out[a * k:(a + 1) * k, a2 * k:(a2 + 1) * k] = F[rows].T @ G[rows]
+    return out
+
+
+def _update_greedy_part(out, F, G, actions, previous, greedy, m):
+    """Move the samples whose greedy next action changed from their old block of ``out`` to their new one.
+
+    The samples that move alike (same action, same old and new next
+    action) share one product, added to the new block and taken from the old.
+    """
+    k = F.shape[1]
+    changed = np.flatnonzero(previous != greedy)
+    move = (actions[changed] * m + previous[changed]) * m + greedy[changed]
+    for code in np.unique(move):
+        rows = changed[move == code]
+        a, old, new = code // (m * m), (code // m) % m, code % m
+        product = F[rows].T @ G[rows]
+        out[a * k:(a + 1) * k, new * k:(new + 1) * k] += product
+        out[a * k:(a + 1) * k, old * k:(old + 1) * k] -= product
+
+
+@njit(cache=True, nogil=True)
+def _scaled_sq_distances(S, centres, sigma):
+    """|(s - mu_i) / sigma|^2 for every row and centre, summed over the dimensions in order."""
+    n, d = S.shape
+    out = np.empty((n, centres.shape[0]))
+    for r in range(n):
+        for c in range(centres.shape[0]):
+            acc = 0.0
+            for j in range(d):
+                z = (S[r, j] - centres[c, j]) / sigma[j]
+                acc += z * z
+            out[r, c] = acc
     return out
 
 

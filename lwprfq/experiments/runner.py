@@ -28,6 +28,7 @@ from typing import Callable
 
 import numpy as np
 from joblib import Parallel, delayed
+from threadpoolctl import threadpool_limits
 
 from .._io import atomic_write
 from .._version import __version__
@@ -219,7 +220,10 @@ def execute(run_fn, task: Task, results_dir) -> dict:
     """Run one task and write its record atomically."""
     seed = task.seed()
     t0 = time.perf_counter()
-    result = run_fn(dict(task.setting), np.random.default_rng(seed))
+    # One BLAS thread whatever the backend: a threaded BLAS splits its sums
+    # by thread count, and LSPI's policies flip with the last digit.
+    with threadpool_limits(limits=1, user_api="blas"):
+        result = run_fn(dict(task.setting), np.random.default_rng(seed))
     record = {
         "experiment": task.experiment,
         "setting": dict(task.setting),
