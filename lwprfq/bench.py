@@ -3,8 +3,8 @@
 ``python -m lwprfq bench`` runs every task over five seeds and prints, per
 task, the nMSE on a noiseless test grid, the number of receptive fields,
 updates per second of ``partial_fit`` (the compiled loop), predictions per
-second of ``predict``, and the overhead of one ``update`` call over the
-compiled per-sample cost.  Timings are wall-clock on one core; the first
+second of ``predict``, the overhead of one ``update`` call over the
+compiled per-sample cost, and the whole cost of one ``update`` call.  Timings are wall-clock on one core; the first
 call of each kernel (numba's compilation or cache load) is excluded.
 """
 
@@ -41,6 +41,8 @@ TASKS = {
     for t in (
         Task("cross2d", 2, 500, 20, dict(init_D=50.0, init_alpha=250.0, w_gen=0.2)),
         Task("cross2d_fixedD", 2, 500, 20, dict(init_D=50.0, init_alpha=250.0, w_gen=0.2, update_D=False)),
+        # the learning-D variant's setting: metric learning with IDBD meta learning
+        Task("cross2d_meta", 2, 500, 20, dict(init_D=50.0, init_alpha=250.0, w_gen=0.2, meta=True)),
         Task("cross10d", 10, 2000, 20, dict(init_D=0.5, init_alpha=250.0, w_gen=0.2, penalty=3e-3)),
     )
 }
@@ -81,7 +83,27 @@ def run_task(task: Task, seed: int) -> dict:
         "updates_per_s": order.size / t_fit,
         "predictions_per_s": queries.shape[0] / t_pred,
         "update_overhead_us": _update_overhead(model, X, y),
+        "update_call_us": _update_call(model, X, y),
     }
+
+
+def _update_call(model: LWPR, X: np.ndarray, y: np.ndarray, n: int = 2000) -> float:
+    """Microseconds of one ``update(x, y)`` call from Python, all in (validation included).
+
+    A robot's control loop: rows of a float64 array and Python floats, one
+    call each, on a copy of the trained model; the best of three loops.
+    """
+    rows = np.arange(n) % X.shape[0]
+    xs = [X[i] for i in rows]
+    ys = [float(y[i]) for i in rows]
+    best = np.inf
+    for _ in range(3):
+        single = copy.deepcopy(model)
+        t0 = time.perf_counter()
+        for x, t in zip(xs, ys):
+            single.update(x, t)
+        best = min(best, time.perf_counter() - t0)
+    return 1e6 * best / n
 
 
 def _update_overhead(model: LWPR, X: np.ndarray, y: np.ndarray, n: int = 2000) -> float:
@@ -114,14 +136,14 @@ def run(task_names=None, seeds=range(5)) -> dict[str, list[dict]]:
 
 
 def format_results(results: dict[str, list[dict]]) -> str:
-    cols = ("nmse", "n_rfs", "updates_per_s", "predictions_per_s", "update_overhead_us")
+    cols = ("nmse", "n_rfs", "updates_per_s", "predictions_per_s", "update_overhead_us", "update_call_us")
     head = f"{'task':<16}" + "".join(f"{c:>26}" for c in cols)
     lines = [head, "-" * len(head)]
     for name, runs in results.items():
         cells = []
         for c in cols:
             v = np.array([r[c] for r in runs], dtype=float)
-            fmt = ".4f" if c == "nmse" else ".1f" if c in ("n_rfs", "update_overhead_us") else ",.0f"
+            fmt = ".4f" if c == "nmse" else ".1f" if c in ("n_rfs", "update_overhead_us", "update_call_us") else ",.0f"
             cells.append(f"{format(v.mean(), fmt)} +- {format(v.std(), fmt)}".rjust(26))
         lines.append(f"{name:<16}" + "".join(cells))
     lines.append(f"({len(next(iter(results.values())))} seeds; mean +- sd)")

@@ -37,6 +37,19 @@ LSPI_TOL = 1e-5  # [choice] on the largest weight change
 LSPI_MC_CENTRES = 3  # [choice] per dimension, as the pendulum's 3 x 3 grid
 
 
+def _protocol(base: dict, trees_iterations: int) -> dict:
+    """The constants of a baseline run: its problem's, and the methods'."""
+    return {**base, "trees_iterations": trees_iterations, "trees": _trees_settings(),
+            "lspi_iterations": LSPI_ITERATIONS, "lspi_tol": LSPI_TOL, "lspi_mc_centres": LSPI_MC_CENTRES}
+
+
+def _trees_settings() -> dict:
+    """The forest's settings (ExtraTrees' defaults, Ernst et al.'s), without needing scikit-learn."""
+    trees = ExtraTrees()
+    return {"n_estimators": trees.n_estimators, "min_samples_split": trees.min_samples_split,
+            "max_features": trees.max_features}
+
+
 def make_baseline(method: str, features, max_iterations: int, rng: np.random.Generator):
     """A tree-based FittedQ or an LSPI learner, seeded from ``rng``."""
     if method == "trees":
@@ -89,7 +102,8 @@ def _table2_seed(setting):
 def table1(methods=METHODS, sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS):
     """Table I for the baselines (methods that cannot run here are left out)."""
     settings = tuple({"method": m, "n_trajectories": n} for m in _runnable(methods) for n in sizes)
-    return [Group("table1_baselines", run_table1, settings, n_runs, _table1_seed)]
+    protocol = _protocol(paper.table1_protocol(), TREES_TABLE1_ITERATIONS)
+    return [Group("table1_baselines", run_table1, settings, n_runs, _table1_seed, protocol)]
 
 
 @experiment
@@ -100,7 +114,8 @@ def mountain_car(methods=METHODS, sizes=paper.MC_SIZES, trees_sizes=TREES_MC_SIZ
     for method in _runnable(methods):
         grid, runs = (trees_sizes, n_runs_trees) if method == "trees" else (sizes, n_runs_lspi)
         settings = tuple({"method": method, "n_trajectories": n} for n in grid)
-        groups.append(Group("mountain_car_baselines", run_mountain_car, settings, runs, _mountain_car_seed))
+        protocol = _protocol(paper.mountain_car_protocol(), TREES_MC_ITERATIONS)
+        groups.append(Group("mountain_car_baselines", run_mountain_car, settings, runs, _mountain_car_seed, protocol))
     return groups
 
 
@@ -111,5 +126,6 @@ def table2(methods=METHODS, noise=paper.TABLE2_NOISE, n_runs_lspi=paper.TABLE2_R
     for method in _runnable(methods):
         runs = n_runs_trees if method == "trees" else n_runs_lspi
         settings = tuple({"method": method, "n_noise": k} for k in noise)
-        groups.append(Group("table2_baselines", run_table2, settings, runs, _table2_seed))
+        protocol = _protocol(paper.table2_protocol(), TREES_TABLE2_ITERATIONS)
+        groups.append(Group("table2_baselines", run_table2, settings, runs, _table2_seed, protocol))
     return groups

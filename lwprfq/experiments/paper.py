@@ -55,6 +55,25 @@ TABLE2_EVAL_STARTS = 500  # [paper]
 TABLE2_RUNS = 4  # [paper]
 
 
+def table1_protocol() -> dict:
+    """The constants of a Table I run (a record's fingerprint covers them)."""
+    return {"gamma": GAMMA, "max_iterations": TABLE1_MAX_ITERATIONS, "max_steps": TABLE1_MAX_STEPS,
+            "eval_starts": TABLE1_EVAL_STARTS, "d": TABLE1_D, "penalty": TABLE1_PENALTY}
+
+
+def mountain_car_protocol() -> dict:
+    """The constants of a run of figures 1 to 4."""
+    return {"gamma": GAMMA, "max_iterations": MC_MAX_ITERATIONS, "train_steps": MC_TRAIN_STEPS,
+            "eval_steps": MC_EVAL_STEPS, "eval_starts": MC_EVAL_STARTS, "br_pairs": MC_BR_PAIRS,
+            "br_trajectories": MC_BR_TRAJECTORIES, "learning_d": MC_LEARNING_D}
+
+
+def table2_protocol() -> dict:
+    """The constants of a Table II run."""
+    return {"gamma": GAMMA, "trajectories": TABLE2_TRAJECTORIES, "iterations": TABLE2_ITERATIONS, "d": TABLE2_D,
+            "eval_starts": TABLE2_EVAL_STARTS, "max_steps": TABLE1_MAX_STEPS}
+
+
 def make_learner(variant: str, d: float, penalty: float, max_iterations: int):
     """The paper's three variants (section V) on LWPR with D = d I."""
     if variant == "constant_D":
@@ -108,7 +127,7 @@ def _balance_run(setting: dict, rng: np.random.Generator, build) -> dict:
 def table1(variants=TABLE1_VARIANTS, sizes=TABLE1_SIZES, n_runs=TABLE1_RUNS):
     """Table I: the three variants at each training-set size."""
     settings = tuple({"variant": v, "n_trajectories": n} for v in variants for n in sizes)
-    return [Group("table1", run_table1, settings, n_runs)]
+    return [Group("table1", run_table1, settings, n_runs, protocol=table1_protocol())]
 
 
 # ----------------------------------------------------------------------------
@@ -152,8 +171,9 @@ def mountain_car(d_values=MC_D, penalties=MC_PENALTIES, sizes=MC_SIZES, n_runs_c
     """Figures 1 and 3 (constant D, a curve per d) and 2 and 4 (learning D, a curve per P)."""
     constant = tuple({"d": d, "n_trajectories": n} for d in d_values for n in sizes)
     learning = tuple({"penalty": p, "n_trajectories": n} for p in penalties for n in sizes)
-    return [Group("mountain_car_constant_D", run_mountain_car, constant, n_runs_constant),
-            Group("mountain_car_learning_D", run_mountain_car, learning, n_runs_learning)]
+    protocol = mountain_car_protocol()
+    return [Group("mountain_car_constant_D", run_mountain_car, constant, n_runs_constant, protocol=protocol),
+            Group("mountain_car_learning_D", run_mountain_car, learning, n_runs_learning, protocol=protocol)]
 
 
 # ----------------------------------------------------------------------------
@@ -198,7 +218,7 @@ def _relevance_record(model) -> dict:
 @experiment
 def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS):
     """Table II: the pendulum with each number of noise problems."""
-    return [Group("table2", run_table2, tuple({"n_noise": k} for k in noise), n_runs)]
+    return [Group("table2", run_table2, tuple({"n_noise": k} for k in noise), n_runs, protocol=table2_protocol())]
 
 
 # ----------------------------------------------------------------------------
@@ -249,6 +269,8 @@ def d_heuristic(factors=HEUR_FACTORS, modes=HEUR_MODES, mc_sizes=HEUR_MC_SIZES):
               "n_trajectories": HEUR_PENDULUM_SIZE}]
     pend += [{"problem": "pendulum", "method": "grid", "d": d, "n_trajectories": HEUR_PENDULUM_SIZE}
              for d in HEUR_PENDULUM_D]
-    return [Group("d_heuristic_mountain_car", run_heuristic, tuple(mc), HEUR_MC_RUNS),
-            Group("d_heuristic_mountain_car_learning", run_heuristic, tuple(mc_learning), HEUR_LEARNING_RUNS),
-            Group("d_heuristic_pendulum", run_heuristic, tuple(pend), HEUR_PENDULUM_RUNS)]
+    mc_protocol = {**mountain_car_protocol(), "penalty": HEUR_MC_PENALTY}
+    return [Group("d_heuristic_mountain_car", run_heuristic, tuple(mc), HEUR_MC_RUNS, protocol=mc_protocol),
+            Group("d_heuristic_mountain_car_learning", run_heuristic, tuple(mc_learning), HEUR_LEARNING_RUNS,
+                  protocol=mc_protocol),
+            Group("d_heuristic_pendulum", run_heuristic, tuple(pend), HEUR_PENDULUM_RUNS, protocol=table1_protocol())]

@@ -37,4 +37,6 @@ def _table2_seed(setting):
 @experiment
 def relevance_learning_D(noise=paper.TABLE2_NOISE, n_runs=RUNS):
     """Learning-D Fitted-Q on Table II's data, one run per number of noise problems."""
-    return [Group("relevance_learning_D", run_learning_D, tuple({"n_noise": k} for k in noise), n_runs, _table2_seed)]
+    protocol = {**paper.table2_protocol(), "iterations": ITERATIONS, "penalty": paper.TABLE1_PENALTY}
+    return [Group("relevance_learning_D", run_learning_D, tuple({"n_noise": k} for k in noise), n_runs, _table2_seed,
+                  protocol)]

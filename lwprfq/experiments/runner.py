@@ -16,13 +16,14 @@ Dask cluster.
 from __future__ import annotations
 
 import functools
+import hashlib
 import json
 import os
 import re
 import sys
 import time
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -101,6 +102,12 @@ class Group:
     settings: tuple
     n_runs: int
     seed_of: Callable | None = None
+    protocol: dict = field(default_factory=dict)  #: the constants the runs use (iterations, sizes, d, ...)
+
+    @property
+    def fingerprint(self) -> str:
+        """A short hash of ``protocol``: records made with other constants carry another."""
+        return fingerprint(self.protocol)
 
     def tasks(self) -> list[Task]:
         def task(setting, run):
@@ -162,6 +169,7 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
     results_dir = Path(results_dir) if results_dir is not None else default_results_dir()
     tasks = [t for g in groups for t in g.tasks()]
     run_fn = {g.experiment: g.run_fn for g in groups}
+    protocol = {g.experiment: g.protocol for g in groups}
     todo = [t for t in tasks if not record_path(results_dir, t).exists()]
     todo.sort(key=expected_seconds, reverse=True)  # stable: equal estimates keep their order
     t0 = time.perf_counter()
@@ -176,7 +184,7 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
         desc = ", ".join(dict.fromkeys(g.experiment for g in groups))
         with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=desc, disable=not show,
                   mininterval=interval) as bar:
-            jobs = (delayed(execute)(run_fn[t.experiment], t, results_dir) for t in todo)
+            jobs = (delayed(execute)(run_fn[t.experiment], t, results_dir, protocol[t.experiment]) for t in todo)
             for record in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(jobs):
                 bar.update()
                 if stats is not None:
@@ -216,8 +224,18 @@ def _recorded_seconds(folder: str) -> tuple[dict, dict]:
     return med(per_setting), med(per_experiment)
 
 
-def execute(run_fn, task: Task, results_dir) -> dict:
-    """Run one task and write its record atomically."""
+def fingerprint(protocol: dict) -> str:
+    """The first 16 hex digits of the SHA-256 of ``protocol`` as canonical JSON."""
+    text = json.dumps(protocol, sort_keys=True, default=_json_default, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def execute(run_fn, task: Task, results_dir, protocol=None) -> dict:
+    """Run one task and write its record atomically.
+
+    The record names what made it: the experiment, setting, run and seed,
+    the protocol's constants with their fingerprint, and lwprfq's version.
+    """
     seed = task.seed()
     t0 = time.perf_counter()
     # One BLAS thread whatever the backend: a threaded BLAS splits its sums
@@ -229,6 +247,8 @@ def execute(run_fn, task: Task, results_dir) -> dict:
         "setting": dict(task.setting),
         "run": task.run,
         "seed": {"entropy": seed.entropy, "spawn_key": list(seed.spawn_key)},
+        "protocol": dict(protocol or {}),
+        "fingerprint": fingerprint(dict(protocol or {})),
         "result": result,
         "meta": {"seconds": time.perf_counter() - t0, "lwprfq_version": __version__},
     }
