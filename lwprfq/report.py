@@ -10,14 +10,12 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import re
 from collections import defaultdict
-from pathlib import Path
 
 import numpy as np
 
-from .experiments.runner import default_results_dir
+from .experiments.records import load_records  # noqa: F401  (the records the tables read)
 
 #: The paper's published numbers, for the columns beside ours.
 PAPER_TABLE1 = {
@@ -56,12 +54,6 @@ def use_style() -> None:
     import matplotlib
 
     matplotlib.rcParams.update(STYLE)
-
-
-def load_records(experiment: str, results_dir=None) -> list[dict]:
-    """Every record of an experiment found on disk (no computation)."""
-    root = Path(results_dir if results_dir is not None else default_results_dir()) / experiment
-    return [json.loads(p.read_text()) for p in sorted(root.glob("*/run_*.json"))]
 
 
 # ----------------------------------------------------------------------------
@@ -300,107 +292,3 @@ FIGURES = {
     "figure3": ("mountain_car_constant_D", "d", "bellman_residual", "Fig. 3 - constant D: Bellman residual"),
     "figure4": ("mountain_car_learning_D", "penalty", "bellman_residual", "Fig. 4 - learning D: Bellman residual"),
 }
-
-
-def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
-    """Rewrite every table (Markdown, CSV) and figure (PNG, PDF) from the records."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    use_style()
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-
-    def save_table(name, rows):
-        for suffix, text in ((".md", markdown(rows) + "\n"), (".csv", csv_text(rows))):
-            path = out / f"{name}{suffix}"
-            path.write_text(text)
-            written.append(path)
-
-    def save_figure(fig, name):
-        fig.tight_layout()
-        for suffix in (".png", ".pdf"):
-            path = out / f"{name}{suffix}"
-            fig.savefig(path, metadata={"CreationDate": None} if suffix == ".pdf" else None)
-            written.append(path)
-        plt.close(fig)
-
-    t1 = load_records("table1", results_dir)
-    if t1:
-        save_table("table1", table1_rows(t1))
-    t2 = load_records("table2", results_dir)
-    if t2:
-        save_table("table2", table2_rows(t2))
-    heur_mc = load_records("d_heuristic_mountain_car", results_dir) + load_records("d_heuristic_mountain_car_learning", results_dir)
-    heur_pend = load_records("d_heuristic_pendulum", results_dir)
-    if heur_mc and heur_pend:
-        sizes = {r["setting"]["n_trajectories"] for r in heur_mc}
-        mc_rows = heuristic_rows(heur_mc, load_records("mountain_car_constant_D", results_dir), sizes)
-        pend_rows = heuristic_rows(heur_pend)
-        save_table("d_heuristic_mountain_car", mc_rows)
-        save_table("d_heuristic_pendulum", pend_rows)
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
-        plot_heuristic(mc_rows, pend_rows, axes)
-        save_figure(fig, "d_heuristic")
-    from .comparison import write_comparisons
-
-    write_comparisons(results_dir, save_table, save_figure)
-    for name, (experiment, parameter, criterion, title) in FIGURES.items():
-        records = load_records(experiment, results_dir)
-        if not records:
-            continue
-        rows = mountain_car_rows(records, parameter)
-        if criterion == "E[n]":
-            save_table(experiment, rows)
-        fig, ax = plt.subplots()
-        plot_mountain_car(rows, parameter, criterion, ax, title)
-        save_figure(fig, name)
-    return written
-
-
-README_START = "<!-- results:start -->"
-README_END = "<!-- results:end -->"
-
-
-def readme_block(results_dir=None) -> str:
-    """The README's results section: both tables and the four figures."""
-    parts = []
-    t1 = load_records("table1", results_dir)
-    if t1:
-        parts += ["**Table I** (inverted pendulum; successful runs of ten; `paper` is the paper's number):", "",
-                  markdown(table1_rows(t1), ["variant", "n_trajectories", "successes", "runs", "paper",
-                                             "median_iterations_to_success"]), ""]
-    t2 = load_records("table2", results_dir)
-    if t2:
-        parts += ["**Table II** (pendulum with k noise problems; average balance time of 3000):", "",
-                  markdown(table2_rows(t2), ["n_noise", "average_length", "sd", "runs", "paper", "rfs_per_action"], digits=4), ""]
-    from .comparison import readme_lines
-
-    parts += readme_lines(results_dir)
-    figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in FIGURES.items()
-            if load_records(FIGURES[name][0], results_dir)]
-    if load_records("d_heuristic_pendulum", results_dir):
-        figs.append("![D-initialisation heuristic](paper_figures/d_heuristic.png)")
-    if figs:
-        parts += ["**Figures 1 to 4** (mountain car; E[n] with the share of successful starts in "
-                  "`notebooks/02_mountain_car_figures.ipynb`) and the D-initialisation heuristic of "
-                  "section VI (`notebooks/04_d_initialisation_heuristic.ipynb`):", "", " ".join(figs), ""]
-    return "\n".join(parts)
-
-
-def update_readme(path="README.md", results_dir=None) -> bool:
-    """Replace the README's block between the results markers; False if it has none."""
-    path = Path(path)
-    if not path.exists():
-        return False
-    text = path.read_text()
-    if README_START not in text or README_END not in text:
-        return False
-    head, rest = text.split(README_START, 1)
-    _, tail = rest.split(README_END, 1)
-    path.write_text(head + README_START + "\n" + readme_block(results_dir) + README_END + tail)
-    return True

@@ -8,14 +8,15 @@ import numpy as np
 import pytest
 
 from lwprfq import comparison as cmp
-from lwprfq import report
+from lwprfq import figures, report
 
 
 def write(root, experiment, setting, run, result, seconds=2.0):
     key = "_".join(f"{k}={v}" for k, v in sorted(setting.items()))
     path = root / experiment / key / f"run_{run:03d}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    record = {"experiment": experiment, "setting": setting, "run": run, "result": result, "meta": {"seconds": seconds}}
+    record = {"experiment": experiment, "setting": setting, "run": run, "seed": {"entropy": 0, "spawn_key": [0, 0, run]},
+              "result": result, "meta": {"seconds": seconds}}
     path.write_text(json.dumps(record))
 
 
@@ -70,9 +71,9 @@ def test_relevance_rows_pool_fields_by_their_data(tmp_path):
 
 def test_figures_include_the_comparisons(tmp_path):
     fake(tmp_path / "results")
-    written = {p.name for p in report.write_all(tmp_path / "results", tmp_path / "figs")}
+    written = {p.name for p in figures.write_all(tmp_path / "results", tmp_path / "figs")}
     for name in ("table1_baselines.md", "mountain_car_baselines.csv", "mountain_car_baselines.png",
                  "table2_baselines.md", "relevance.md", "relevance.png", "relevance_learning_D.md"):
         assert name in written
-    block = report.readme_block(tmp_path / "results")
+    block = figures.readme_block(tmp_path / "results")
     assert "**Baselines, Table I**" in block and "relevance.png" in block

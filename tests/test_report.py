@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from lwprfq import report
+from lwprfq import figures, report
 from lwprfq.__main__ import main
 
 
@@ -12,7 +12,8 @@ def write(root, experiment, setting, run, result):
     key = "_".join(f"{k}={v}" for k, v in sorted(setting.items()))
     path = root / experiment / key / f"run_{run:03d}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"experiment": experiment, "setting": setting, "run": run, "result": result}))
+    path.write_text(json.dumps({"experiment": experiment, "setting": setting, "run": run,
+                                "seed": {"entropy": 0, "spawn_key": [0, 0, run]}, "result": result, "meta": {"seconds": 1.0}}))
 
 
 def fake_records(root):
@@ -53,11 +54,11 @@ def test_readme_results_block_is_rewritten(tmp_path):
     fake_records(tmp_path / "results")
     readme = tmp_path / "README.md"
     readme.write_text("intro\n<!-- results:start -->\nold numbers\n<!-- results:end -->\noutro\n")
-    assert report.update_readme(readme, tmp_path / "results")
+    assert figures.update_readme(readme, tmp_path / "results")
     text = readme.read_text()
     assert "old numbers" not in text and "| constant_D | 50 | 2 | 3 | 0 |" in text
     assert text.startswith("intro\n") and text.endswith("outro\n") and "figure1.png" in text
-    assert not report.update_readme(tmp_path / "missing.md", tmp_path / "results")
+    assert not figures.update_readme(tmp_path / "missing.md", tmp_path / "results")
 
 
 def test_heuristic_rows_put_the_grid_beside_the_heuristic(tmp_path):

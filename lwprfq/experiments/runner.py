@@ -33,19 +33,11 @@ from threadpoolctl import threadpool_limits
 
 from .._io import atomic_write
 from .._version import __version__
+from .records import (DEFAULT_RESULTS, RecordError, default_results_dir, is_stale, move_aside, read_record,
+                      setting_key)
 
 #: Fixed entropy of the project's seed tree; every run's seed derives from it.
 ENTROPY = 20_091_119
-
-#: Where records go unless told otherwise: ``data/results`` of the checkout.
-DEFAULT_RESULTS = Path(__file__).resolve().parents[2] / "data" / "results"
-
-
-def default_results_dir() -> Path:
-    """``$LWPRFQ_RESULTS`` if set (the test-suite points it at an empty folder), else DEFAULT_RESULTS."""
-    env = os.environ.get("LWPRFQ_RESULTS")
-    return Path(env) if env else DEFAULT_RESULTS
-
 
 @dataclass(frozen=True)
 class Task:
@@ -61,17 +53,6 @@ class Task:
     def seed(self) -> np.random.SeedSequence:
         experiment, setting = self.seed_of or (self.experiment, self.setting)
         return seed_sequence(experiment, dict(setting), self.run)
-
-
-def setting_key(setting: dict) -> str:
-    """A readable, file-system-safe name of a setting, e.g. ``d=5_n_trajectories=50``."""
-    return "_".join(f"{k}={_fmt(v)}" for k, v in sorted(setting.items()))
-
-
-def _fmt(value) -> str:
-    if isinstance(value, float):
-        return repr(value).replace("+", "")
-    return str(value)
 
 
 def seed_sequence(experiment: str, setting: dict, run: int) -> np.random.SeedSequence:
@@ -144,8 +125,9 @@ def run_tasks(experiment: str, run_fn, settings: list[dict], n_runs: int, result
     return run_groups([Group(experiment, run_fn, tuple(settings), n_runs, seed_of)], results_dir, n_jobs, progress)
 
 
-def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=None) -> list[dict]:
-    """Run every task of ``groups`` not yet on disk, longest first; return all records in group order.
+def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=None, recompute_stale: bool = False,
+               log=None, select=None, announce: bool = False) -> list[dict]:
+    """Run every task of ``groups`` without a sound record, longest first; return all records in group order.
 
     Parameters
     ----------
@@ -155,46 +137,107 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
     n_jobs : int
         Parallel workers (joblib); results do not depend on it.
     progress : bool or None
-        Show a progress bar; None shows one unless the ``CI`` or
-        ``LWPRFQ_QUIET`` environment variable is set.
+        Show a progress bar with the time left; None shows one unless the
+        ``CI`` or ``LWPRFQ_QUIET`` environment variable is set.
     stats : dict, optional
         Filled with the schedule's figures: ``wall`` seconds, and per
-        experiment the tasks ``computed``, the sum of their ``task_seconds``
-        and the wall time at which its last one ``finished``.
+        experiment the records ``found`` (of which ``stale``), those
+        ``damaged``, the tasks ``computed``, the sum of their
+        ``task_seconds`` and the wall time at which the last one ``finished``.
+    recompute_stale : bool
+        Recompute the records made under other protocol constants (their
+        fingerprint differs) instead of keeping them.
+    log : callable, optional
+        Where notices go (damaged and stale records); defaults to stderr.
+    select : callable, optional
+        ``select(task) -> bool``: only these tasks (how ``reproduce --check``
+        recomputes a sample).
+    announce : bool
+        Log, per experiment, the records found and the runs to compute
+        before computing them.
 
-    The tasks are handed to the workers in decreasing order of their
-    expected duration (:func:`expected_seconds`), so that no long run is
-    left to finish alone while the other workers idle.
+    A damaged record (see :func:`lwprfq.experiments.records.read_record`) is
+    moved aside to ``<name>.damaged`` and recomputed; a stale one is
+    reported, and kept unless ``recompute_stale``.  The tasks are handed to
+    the workers in decreasing order of their expected duration
+    (:func:`expected_seconds`), so that no long run is left to finish alone
+    while the other workers idle.
     """
     results_dir = Path(results_dir) if results_dir is not None else default_results_dir()
-    tasks = [t for g in groups for t in g.tasks()]
+    log = log if log is not None else (lambda text: print(text, file=sys.stderr, flush=True))
     run_fn = {g.experiment: g.run_fn for g in groups}
     protocol = {g.experiment: g.protocol for g in groups}
-    todo = [t for t in tasks if not record_path(results_dir, t).exists()]
+    summary = {g.experiment: {"found": 0, "stale": 0, "damaged": 0, "computed": 0, "task_seconds": 0.0,
+                              "finished": 0.0} for g in groups}
+    tasks, todo = [], []
+    for group in groups:
+        for task in group.tasks():
+            if select is not None and not select(task):
+                continue
+            tasks.append(task)
+            if not _sound(task, group, results_dir, recompute_stale, summary[group.experiment], log):
+                todo.append(task)
+    for experiment, entry in summary.items():
+        if entry["stale"] and not recompute_stale:
+            log(f"{experiment}: {entry['stale']} record(s) made under other protocol constants than this code's "
+                f"(another fingerprint); kept: `python -m lwprfq reproduce --recompute-stale` recomputes them")
+    if announce:
+        for experiment, entry in summary.items():
+            to_compute = sum(t.experiment == experiment for t in todo)
+            log(f"{experiment}: {entry['found']} record(s) found, {to_compute} to compute")
     todo.sort(key=expected_seconds, reverse=True)  # stable: equal estimates keep their order
     t0 = time.perf_counter()
-    if stats is not None:
-        stats.update({g.experiment: {"computed": 0, "task_seconds": 0.0, "finished": 0.0} for g in groups})
     if todo:
-        show = (not _quiet()) if progress is None else progress
-        from tqdm import tqdm
-
-        # a notebook or log is no terminal: update the bar every few seconds only
-        interval = 0.1 if sys.stderr.isatty() else 5.0
-        desc = ", ".join(dict.fromkeys(g.experiment for g in groups))
-        with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=desc, disable=not show,
-                  mininterval=interval) as bar:
-            jobs = (delayed(execute)(run_fn[t.experiment], t, results_dir, protocol[t.experiment]) for t in todo)
-            for record in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(jobs):
-                bar.update()
-                if stats is not None:
-                    entry = stats[record["experiment"]]
-                    entry["computed"] += 1
-                    entry["task_seconds"] += record["meta"]["seconds"]
-                    entry["finished"] = time.perf_counter() - t0
+        _execute_all(todo, run_fn, protocol, results_dir, n_jobs, progress, summary, t0, len(tasks))
     if stats is not None:
+        stats.update(summary)
         stats["wall"] = time.perf_counter() - t0
-    return [load_record(record_path(results_dir, t)) for t in tasks]
+    return [read_record(record_path(results_dir, t)) for t in tasks]
+
+
+def _sound(task, group, results_dir, recompute_stale, entry, log) -> bool:
+    """Whether the task's record on disk can be used; a damaged (or, if asked, stale) one is moved aside."""
+    path = record_path(results_dir, task)
+    if not path.exists():
+        return False
+    try:
+        record = read_record(path)
+    except RecordError as err:
+        entry["damaged"] += 1
+        log(f"{err}; moved to {move_aside(path, 'damaged').name} and recomputed")
+        return False
+    if is_stale(record, group.fingerprint):
+        if recompute_stale:
+            entry["stale"] += 1
+            log(f"stale record {path}: recomputed (the old one is kept as {move_aside(path, 'stale').name})")
+            return False
+        entry["stale"] += 1
+    entry["found"] += 1
+    return True
+
+
+def _execute_all(todo, run_fn, protocol, results_dir, n_jobs, progress, summary, t0, n_tasks) -> None:
+    """Run the tasks on joblib's workers, with a bar whose time left weighs each task by its expected duration."""
+    from tqdm import tqdm
+
+    show = (not _quiet()) if progress is None else progress
+    # a notebook or log is no terminal: update the bar every few seconds only
+    interval = 0.1 if sys.stderr.isatty() else 5.0
+    expected = {t: expected_seconds(t) for t in todo}
+    desc = ", ".join(summary)
+    fmt = "{desc}: {percentage:3.0f}%|{bar}|{postfix} [{elapsed}<{remaining}]"
+    with tqdm(total=sum(expected.values()), desc=desc, disable=not show, mininterval=interval, bar_format=fmt) as bar:
+        done = n_tasks - len(todo)
+        bar.set_postfix_str(f"{done}/{n_tasks} runs", refresh=False)
+        jobs = (delayed(execute)(run_fn[t.experiment], t, results_dir, protocol[t.experiment]) for t in todo)
+        for task, record in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(jobs):
+            done += 1
+            bar.set_postfix_str(f"{done}/{n_tasks} runs", refresh=False)
+            bar.update(expected[task])
+            entry = summary[task.experiment]
+            entry["computed"] += 1
+            entry["task_seconds"] += record["meta"]["seconds"]
+            entry["finished"] = time.perf_counter() - t0
 
 
 def expected_seconds(task: Task) -> float:
@@ -230,8 +273,8 @@ def fingerprint(protocol: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def execute(run_fn, task: Task, results_dir, protocol=None) -> dict:
-    """Run one task and write its record atomically.
+def execute(run_fn, task: Task, results_dir, protocol=None) -> tuple[Task, dict]:
+    """Run one task and write its record atomically; return the task and its record.
 
     The record names what made it: the experiment, setting, run and seed,
     the protocol's constants with their fingerprint, and lwprfq's version.
@@ -254,7 +297,7 @@ def execute(run_fn, task: Task, results_dir, protocol=None) -> dict:
     }
     text = _dumps(record)
     atomic_write(record_path(results_dir, task), lambda fh: fh.write(text.encode()))
-    return record
+    return task, record
 
 
 _NUMBER_LIST = re.compile(r"\[\s*(-?[0-9][^\[\]{}\"]*?)\s*\]")
@@ -264,10 +307,6 @@ def _dumps(record: dict) -> str:
     """Indented JSON with each list of numbers on one line (per-field arrays stay readable and small)."""
     text = json.dumps(record, indent=1, default=_json_default)
     return _NUMBER_LIST.sub(lambda m: "[" + ", ".join(x.strip() for x in m.group(1).split(",")) + "]", text)
-
-
-def load_record(path) -> dict:
-    return json.loads(Path(path).read_text())
 
 
 def _json_default(value):

@@ -1,0 +1,115 @@
+"""Every table and figure of ``paper_figures/`` and the README's results, from the records.
+
+``python -m lwprfq figures`` calls :func:`write_all` and :func:`update_readme`.
+This module sits above :mod:`lwprfq.report` (the paper's tables and plots)
+and :mod:`lwprfq.comparison` (the baselines beside them) and gathers both.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .comparison import readme_lines, write_comparisons
+from .experiments.records import load_records
+from .report import (FIGURES, csv_text, heuristic_rows, markdown, mountain_car_rows, plot_heuristic, plot_mountain_car,
+                     table1_rows, table2_rows, use_style)
+
+
+def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
+    """Rewrite every table (Markdown, CSV) and figure (PNG, PDF) from the records."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    use_style()
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def save_table(name, rows):
+        for suffix, text in ((".md", markdown(rows) + "\n"), (".csv", csv_text(rows))):
+            path = out / f"{name}{suffix}"
+            path.write_text(text)
+            written.append(path)
+
+    def save_figure(fig, name):
+        fig.tight_layout()
+        for suffix in (".png", ".pdf"):
+            path = out / f"{name}{suffix}"
+            fig.savefig(path, metadata={"CreationDate": None} if suffix == ".pdf" else None)
+            written.append(path)
+        plt.close(fig)
+
+    t1 = load_records("table1", results_dir)
+    if t1:
+        save_table("table1", table1_rows(t1))
+    t2 = load_records("table2", results_dir)
+    if t2:
+        save_table("table2", table2_rows(t2))
+    heur_mc = load_records("d_heuristic_mountain_car", results_dir) + load_records("d_heuristic_mountain_car_learning", results_dir)
+    heur_pend = load_records("d_heuristic_pendulum", results_dir)
+    if heur_mc and heur_pend:
+        sizes = {r["setting"]["n_trajectories"] for r in heur_mc}
+        mc_rows = heuristic_rows(heur_mc, load_records("mountain_car_constant_D", results_dir), sizes)
+        pend_rows = heuristic_rows(heur_pend)
+        save_table("d_heuristic_mountain_car", mc_rows)
+        save_table("d_heuristic_pendulum", pend_rows)
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+        plot_heuristic(mc_rows, pend_rows, axes)
+        save_figure(fig, "d_heuristic")
+    write_comparisons(results_dir, save_table, save_figure)
+    for name, (experiment, parameter, criterion, title) in FIGURES.items():
+        records = load_records(experiment, results_dir)
+        if not records:
+            continue
+        rows = mountain_car_rows(records, parameter)
+        if criterion == "E[n]":
+            save_table(experiment, rows)
+        fig, ax = plt.subplots()
+        plot_mountain_car(rows, parameter, criterion, ax, title)
+        save_figure(fig, name)
+    return written
+
+
+README_START = "<!-- results:start -->"
+README_END = "<!-- results:end -->"
+
+
+def readme_block(results_dir=None) -> str:
+    """The README's results section: both tables and the four figures."""
+    parts = []
+    t1 = load_records("table1", results_dir)
+    if t1:
+        parts += ["**Table I** (inverted pendulum; successful runs of ten; `paper` is the paper's number):", "",
+                  markdown(table1_rows(t1), ["variant", "n_trajectories", "successes", "runs", "paper",
+                                             "median_iterations_to_success"]), ""]
+    t2 = load_records("table2", results_dir)
+    if t2:
+        parts += ["**Table II** (pendulum with k noise problems; average balance time of 3000):", "",
+                  markdown(table2_rows(t2), ["n_noise", "average_length", "sd", "runs", "paper", "rfs_per_action"], digits=4), ""]
+    parts += readme_lines(results_dir)
+    figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in FIGURES.items()
+            if load_records(FIGURES[name][0], results_dir)]
+    if load_records("d_heuristic_pendulum", results_dir):
+        figs.append("![D-initialisation heuristic](paper_figures/d_heuristic.png)")
+    if figs:
+        parts += ["**Figures 1 to 4** (mountain car; E[n] with the share of successful starts in "
+                  "`notebooks/02_mountain_car_figures.ipynb`) and the D-initialisation heuristic of "
+                  "section VI (`notebooks/04_d_initialisation_heuristic.ipynb`):", "", " ".join(figs), ""]
+    return "\n".join(parts)
+
+
+def update_readme(path="README.md", results_dir=None) -> bool:
+    """Replace the README's block between the results markers; False if it has none."""
+    path = Path(path)
+    if not path.exists():
+        return False
+    text = path.read_text()
+    if README_START not in text or README_END not in text:
+        return False
+    head, rest = text.split(README_START, 1)
+    _, tail = rest.split(README_END, 1)
+    path.write_text(head + README_START + "\n" + readme_block(results_dir) + README_END + tail)
+    return True
