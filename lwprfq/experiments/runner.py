@@ -3,10 +3,12 @@
 Every task draws all its randomness from
 ``SeedSequence(entropy=ENTROPY, spawn_key=(crc32(experiment), crc32(setting), run))``
 and writes its record, atomically, as soon as it finishes:
-``<results_dir>/<experiment>/<setting>/run_<r>.json``.  A rerun skips the
+``<results_dir>/<experiment>/<setting>/run_<r>.json``, with the protocol
+constants it ran with and their fingerprint.  A rerun skips the sound
 records already on disk, so an interrupted experiment resumes where it
-stopped and a finished one reloads at once; no record depends on how many
-workers made it.  The tasks still to run are handed out longest first (by
+stopped and a finished one reloads at once (a damaged record is moved aside
+and recomputed, a stale one reported: see :mod:`.records`); no record
+depends on how many workers made it, nor on the BLAS's threads.  The tasks still to run are handed out longest first (by
 the times of the committed records), so that the workers stay busy to the
 end.  The joblib backend is never fixed here:
 ``with joblib.parallel_config(backend="dask"): ...`` runs the same tasks on a
