@@ -93,11 +93,16 @@ def _require_fresh_folder(parser, results) -> None:
         parser.error(f"--fresh needs a new or empty folder; {results} already holds records")
 
 
+def _groups(experiments, names) -> list:
+    """The task groups of the named experiments, in order."""
+    return [g for name in names for g in experiments[name].groups()]
+
+
 def _reproduce(experiments, names, n_jobs, results_dir, recompute_stale=False) -> str:
     """Run the named experiments' tasks in one schedule; the summary of what it found and what it cost."""
     from .experiments.runner import run_groups
 
-    groups = [g for name in names for g in experiments[name].groups()]
+    groups = _groups(experiments, names)
     stats = {}
     run_groups(groups, results_dir, n_jobs, stats=stats, recompute_stale=recompute_stale, announce=True)
     wall = stats.pop("wall")
@@ -117,7 +122,7 @@ def _reproduce(experiments, names, n_jobs, results_dir, recompute_stale=False) -
 def _check(experiments, names, args) -> int:
     from .experiments.audit import check
 
-    groups = [g for name in names for g in experiments[name].groups()]
+    groups = _groups(experiments, names)
     report = check(groups, args.results, args.sample, args.n_jobs)
     print("\n".join(report.lines()), flush=True)
     return 0 if report.ok else 1

@@ -94,10 +94,6 @@ def _mountain_car_seed(setting):
     return "mountain_car_constant_D", {"d": 25.0, "n_trajectories": setting["n_trajectories"]}
 
 
-def _table2_seed(setting):
-    return "table2", {"n_noise": setting["n_noise"]}
-
-
 @experiment
 def table1(methods=METHODS, sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS):
     """Table I for the baselines (methods that cannot run here are left out)."""
@@ -127,5 +123,5 @@ def table2(methods=METHODS, noise=paper.TABLE2_NOISE, n_runs_lspi=paper.TABLE2_R
         runs = n_runs_trees if method == "trees" else n_runs_lspi
         settings = tuple({"method": method, "n_noise": k} for k in noise)
         protocol = _protocol(paper.table2_protocol(), TREES_TABLE2_ITERATIONS)
-        groups.append(Group("table2_baselines", run_table2, settings, runs, _table2_seed, protocol))
+        groups.append(Group("table2_baselines", run_table2, settings, runs, paper.table2_seed, protocol))
     return groups

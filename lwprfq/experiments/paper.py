@@ -215,6 +215,11 @@ def _relevance_record(model) -> dict:
     return record
 
 
+def table2_seed(setting: dict) -> tuple:
+    """The Table II run whose seed, hence data, a run on the same noise problems shares."""
+    return "table2", {"n_noise": setting["n_noise"]}
+
+
 @experiment
 def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS):
     """Table II: the pendulum with each number of noise problems."""

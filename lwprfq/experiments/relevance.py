@@ -30,13 +30,9 @@ def run_learning_D(setting: dict, rng: np.random.Generator) -> dict:
     return result
 
 
-def _table2_seed(setting):
-    return "table2", {"n_noise": setting["n_noise"]}
-
-
 @experiment
 def relevance_learning_D(noise=paper.TABLE2_NOISE, n_runs=RUNS):
     """Learning-D Fitted-Q on Table II's data, one run per number of noise problems."""
     protocol = {**paper.table2_protocol(), "iterations": ITERATIONS, "penalty": paper.TABLE1_PENALTY}
-    return [Group("relevance_learning_D", run_learning_D, tuple({"n_noise": k} for k in noise), n_runs, _table2_seed,
+    return [Group("relevance_learning_D", run_learning_D, tuple({"n_noise": k} for k in noise), n_runs, paper.table2_seed,
                   protocol)]

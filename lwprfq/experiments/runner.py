@@ -8,9 +8,10 @@ constants it ran with and their fingerprint.  A rerun skips the sound
 records already on disk, so an interrupted experiment resumes where it
 stopped and a finished one reloads at once (a damaged record is moved aside
 and recomputed, a stale one reported: see :mod:`.records`); no record
-depends on how many workers made it, nor on the BLAS's threads.  The tasks still to run are handed out longest first (by
-the times of the committed records), so that the workers stay busy to the
-end.  The joblib backend is never fixed here:
+depends on how many workers made it, nor on the BLAS's threads.  The
+tasks still to run are handed out longest first (by the times of the
+committed records), so that the workers stay busy to the end.  The joblib
+backend is never fixed here:
 ``with joblib.parallel_config(backend="dask"): ...`` runs the same tasks on a
 Dask cluster.
 """
@@ -282,6 +283,7 @@ def execute(run_fn, task: Task, results_dir, protocol=None) -> tuple[Task, dict]
     the protocol's constants with their fingerprint, and lwprfq's version.
     """
     seed = task.seed()
+    protocol = dict(protocol or {})
     t0 = time.perf_counter()
     # One BLAS thread whatever the backend: a threaded BLAS splits its sums
     # by thread count, and LSPI's policies flip with the last digit.
@@ -292,8 +294,8 @@ def execute(run_fn, task: Task, results_dir, protocol=None) -> tuple[Task, dict]
         "setting": dict(task.setting),
         "run": task.run,
         "seed": {"entropy": seed.entropy, "spawn_key": list(seed.spawn_key)},
-        "protocol": dict(protocol or {}),
-        "fingerprint": fingerprint(dict(protocol or {})),
+        "protocol": protocol,
+        "fingerprint": fingerprint(protocol),
         "result": result,
         "meta": {"seconds": time.perf_counter() - t0, "lwprfq_version": __version__},
     }
