@@ -63,4 +63,4 @@ class InvertedPendulum(Environment):
         theta2 = theta + h / 6 * (k1t + 2 * k2t + 2 * k3t + k4t)
         omega2 = omega + h / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
         fell = np.abs(theta2) > self.FALL_ANGLE
-        return np.column_stack([theta2, omega2]), -fell.astype(np.float64), fell
+        return np.column_stack([theta2, omega2]), np.where(fell, -1.0, 0.0), fell

@@ -1,0 +1,336 @@
+"""Gymnasium: the paper's problems as gymnasium environments, and any
+gymnasium environment as data and a test bed for Fitted-Q.
+
+Needs the optional extra ``pip install "lwprfq[gym]"``.  Importing this
+module registers
+
+- ``lwprfq/MountainCar-v0``: the paper's mountain car (2000 steps, the
+  evaluation horizon of section V.C);
+- ``lwprfq/InvertedPendulum-v0``: the LSPI pendulum (3000 steps);
+- ``lwprfq/NoisyPendulum-v0``: the pendulum crossed with ``k`` noise
+  problems (``gymnasium.make("lwprfq/NoisyPendulum-v0", k=4)``; Table II).
+
+``gymnasium.make("lwprfq.gym:lwprfq/MountainCar-v0")`` imports the module
+and makes the environment in one call.
+
+A general gymnasium environment cannot be put in an arbitrary state, so it
+cannot offer the batch dynamics ``step_batch`` that the paper's criteria
+use.  :func:`random_transitions` and :func:`evaluate_policy` therefore run
+episodes through the environment's own ``reset``/``step``: the first gives
+the :class:`~lwprfq.transitions.Transitions` that ``FittedQ`` learns from,
+the second the return, length and success of a policy such as
+``FittedQ.greedy_action``.  Only ``terminated`` marks a transition terminal
+(its value is not bootstrapped); an episode cut by a time limit
+(``truncated``) ends the trajectory with a non-terminal transition.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as exc:  # pragma: no cover - exercised only without the extra
+    raise ImportError('lwprfq.gym needs gymnasium: pip install "lwprfq[gym]"') from exc
+
+from ._validation import as_generator, check_number
+from .envs import Environment, InvertedPendulum, MountainCar, pendulum_with_noise
+from .transitions import Transitions
+
+__all__ = [
+    "GymEvaluation",
+    "InvertedPendulumEnv",
+    "MountainCarEnv",
+    "NoisyPendulumEnv",
+    "PaperEnv",
+    "check_spaces",
+    "evaluate_policy",
+    "random_transitions",
+]
+
+
+# --- our problems as gymnasium environments ---------------------------------
+
+
+class PaperEnv(gymnasium.Env):
+    """A problem of the paper (an :class:`~lwprfq.envs.Environment`) as a gymnasium.Env.
+
+    The dynamics are the problem's own ``step_batch`` on one state, with the
+    environment's ``np_random`` as the only source of randomness, so that
+    ``reset(seed=s)`` fixes the episode.  ``reset(options={"state": s})``
+    starts from ``s``.  ``success_on`` says what counts as a success:
+    ``"terminated"`` (reaching a goal) or ``"survived"`` (not terminating
+    before the time limit); :func:`evaluate_policy` reads it.
+    """
+
+    metadata = {"render_modes": []}
+    success_on = "terminated"
+
+    def __init__(self, problem: Environment, render_mode: str | None = None):
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not supported: these environments do not render")
+        self.problem = problem
+        low, high = self._bounds(problem)
+        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+        self.action_space = spaces.Discrete(problem.n_actions)
+        self.state: np.ndarray | None = None
+
+    @staticmethod
+    def _bounds(problem):
+        return np.asarray(problem.observation_low, float), np.asarray(problem.observation_high, float)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        if options and "state" in options:
+            state = np.asarray(options["state"], dtype=np.float64).reshape(self.problem.state_dim)
+        else:
+            state = self.problem.sample_starts(1, self.np_random)[0]
+        self.state = np.array(state, dtype=np.float64)
+        return self.state.copy(), {}
+
+    def step(self, action):
+        if self.state is None:
+            raise RuntimeError("call reset() before step()")
+        if not self.action_space.contains(action):
+            raise ValueError(f"action {action!r} is not in {self.action_space}")
+        nxt, reward, term = self.problem.step_batch(self.state[None, :], np.array([int(action)]), self.np_random)
+        self.state = nxt[0].copy()
+        return self.state.copy(), float(reward[0]), bool(term[0]), False, {}
+
+
+class MountainCarEnv(PaperEnv):
+    """The paper's mountain car; success is reaching the goal."""
+
+    def __init__(self, render_mode=None):
+        super().__init__(MountainCar(), render_mode)
+
+
+class InvertedPendulumEnv(PaperEnv):
+    """The LSPI pendulum; success is not falling before the time limit.
+
+    The angle is unbounded in the observation space: the step that falls
+    ends beyond pi/2.
+    """
+
+    success_on = "survived"
+
+    def __init__(self, render_mode=None):
+        super().__init__(InvertedPendulum(), render_mode)
+
+    @staticmethod
+    def _bounds(problem):
+        low, high = PaperEnv._bounds(problem)
+        low[0], high[0] = -np.inf, np.inf
+        return low, high
+
+
+class NoisyPendulumEnv(InvertedPendulumEnv):
+    """The pendulum crossed with ``k`` noise problems (Table II)."""
+
+    def __init__(self, k: int = 1, render_mode=None):
+        k = check_number(k, "k", low=0, integer=True)
+        PaperEnv.__init__(self, pendulum_with_noise(k), render_mode)
+        self.k = k
+
+
+def _register() -> None:
+    specs = (("MountainCar-v0", "MountainCarEnv", 2000),
+             ("InvertedPendulum-v0", "InvertedPendulumEnv", 3000),
+             ("NoisyPendulum-v0", "NoisyPendulumEnv", 3000))
+    for name, cls, steps in specs:
+        env_id = f"lwprfq/{name}"
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point=f"lwprfq.gym:{cls}", max_episode_steps=steps)
+
+
+_register()
+
+
+# --- any gymnasium environment as data and a test bed -------------------------
+
+
+def check_spaces(env) -> tuple[int, int, int]:
+    """(state_dim, n_actions, first action) of ``env``, or a ValueError saying why not.
+
+    Fitted-Q with LWPR regresses Q on a flat vector of continuous inputs,
+    one regressor per discrete action, so the observation space must be a
+    1-D ``Box`` and the action space a ``Discrete``.
+    """
+    obs, act = env.observation_space, env.action_space
+    if not isinstance(obs, spaces.Box):
+        raise ValueError(f"observation space {obs} is not a Box: LWPR needs continuous inputs "
+                         "(wrap a Dict/Tuple space with gymnasium.wrappers.FlattenObservation)")
+    if len(obs.shape) != 1:
+        raise ValueError(f"observation space has shape {obs.shape}; LWPR needs a flat vector "
+                         "(use gymnasium.wrappers.FlattenObservation)")
+    if not isinstance(act, spaces.Discrete):
+        raise ValueError(f"action space {act} is not Discrete: Fitted-Q here learns one regressor per "
+                         "action, so continuous actions must be discretised first "
+                         "(e.g. gymnasium.wrappers.DiscretizeAction)")
+    return int(obs.shape[0]), int(act.n), int(act.start)
+
+
+def _make(env):
+    """A (factory, single env) pair from an id, a factory or an instance."""
+    if isinstance(env, (str, gymnasium.envs.registration.EnvSpec)):
+        return (lambda: gymnasium.make(env)), gymnasium.make(env)
+    if isinstance(env, gymnasium.Env):
+        factory = (lambda: gymnasium.make(env.spec)) if env.spec is not None else None
+        return factory, env
+    if callable(env):
+        return env, env()
+    raise ValueError(f"expected a gymnasium environment, its id or a factory, got {type(env).__name__}")
+
+
+def _episode_seeds(seed, n: int) -> np.ndarray:
+    """One reset seed per episode, drawn from ``seed`` (an int, SeedSequence or Generator)."""
+    return as_generator(seed).integers(0, 2**31 - 1 - n, 1)[0] + np.arange(n)
+
+
+def random_transitions(env, n_trajectories: int, max_steps: int | None = None, seed=None) -> Transitions:
+    """Transitions of ``n_trajectories`` episodes of the uniform random policy.
+
+    Parameters
+    ----------
+    env : str, EnvSpec, gymnasium.Env or callable
+        The environment, its registered id, or a function that makes it.
+    n_trajectories : int
+    max_steps : int, optional
+        Stop each episode after this many steps (in addition to the
+        environment's own time limit, which marks the last step truncated).
+    seed : int, SeedSequence or Generator
+        Fixes every episode: episode ``i`` is reset with seed ``base + i``
+        and its actions are drawn from a generator derived from ``seed``.
+
+    Returns
+    -------
+    Transitions
+        Episodes one after another, each in time order; ``terminal`` is the
+        environment's ``terminated`` flag.
+    """
+    n_trajectories = check_number(n_trajectories, "n_trajectories", low=1, integer=True)
+    if max_steps is not None:
+        max_steps = check_number(max_steps, "max_steps", low=1, integer=True)
+    _, env = _make(env)
+    state_dim, n_actions, start = check_spaces(env)
+    rng = as_generator(seed)
+    rows = []
+    for episode_seed in _episode_seeds(rng, n_trajectories):
+        obs, _ = env.reset(seed=int(episode_seed))
+        for t in range(max_steps or np.iinfo(np.int64).max):
+            a = int(rng.integers(n_actions))
+            nxt, r, term, trunc, _ = env.step(start + a)
+            rows.append((obs, a, r, nxt, term))
+            obs = nxt
+            if term or trunc:
+                break
+    S, A, R, S2, T = (np.array(col) for col in zip(*rows))
+    meta = {"environment": str(env.spec.id if env.spec else env), "n_trajectories": n_trajectories,
+            "max_steps": max_steps, "policy": "uniform random", "source": "gymnasium"}
+    return Transitions(S.reshape(-1, state_dim), A, R, S2.reshape(-1, state_dim), T, n_actions=n_actions,
+                       metadata=meta)
+
+
+@dataclass(frozen=True)
+class GymEvaluation:
+    """What a policy did in ``len(returns)`` episodes of a gymnasium environment."""
+
+    mean_return: float  #: undiscounted return, averaged over episodes
+    mean_length: float  #: steps per episode
+    success_fraction: float  #: NaN where no success is defined
+    returns: np.ndarray
+    lengths: np.ndarray
+    successes: np.ndarray  #: bool per episode (all False where undefined)
+
+
+def evaluate_policy(env, policy, n_episodes: int = 100, seed=None, max_steps: int | None = None,
+                    success: str | None = None) -> GymEvaluation:
+    """Run ``policy`` for ``n_episodes`` episodes and report return, length and success.
+
+    The episodes run side by side in a ``gymnasium.vector.SyncVectorEnv``
+    when ``env`` can be made again (an id, a factory, or an instance with a
+    spec), so that ``policy`` sees all running states as one batch: an
+    LWPR prediction of n rows costs far less than n predictions of one
+    row.  Otherwise they run one after another on the instance.  Both ways
+    episode ``i`` is reset with seed ``base + i``, so they give the same result.
+
+    Parameters
+    ----------
+    policy : callable
+        Maps an (n, state_dim) array of observations to n action indices
+        (0-based, as ``FittedQ.greedy_action`` returns them).
+    success : {"terminated", "survived", None}
+        What counts as a success: the episode terminated (a goal reached,
+        as in Acrobot or MountainCar), or it ran to the time limit without
+        terminating (balancing).  Defaults to the environment's
+        ``success_on`` attribute if it has one (our environments do), else
+        to ``info["is_success"]`` at the episode's end if the environment
+        reports it, else no success is defined.
+    """
+    n_episodes = check_number(n_episodes, "n_episodes", low=1, integer=True)
+    if success not in (None, "terminated", "survived"):
+        raise ValueError(f"success must be 'terminated', 'survived' or None, got {success!r}")
+    factory, single = _make(env)
+    check_spaces(single)
+    success = success or getattr(single.unwrapped, "success_on", None)
+    seeds = _episode_seeds(seed, n_episodes)
+    if factory is not None and n_episodes > 1:
+        vec = gymnasium.vector.SyncVectorEnv([factory] * n_episodes)
+        out = _run_batch(vec, policy, seeds, max_steps)
+        vec.close()
+    else:
+        out = [_run_batch(_OneEnv(single), policy, [s], max_steps) for s in seeds]
+        out = tuple(np.concatenate(parts) for parts in zip(*out))
+    returns, lengths, terminated, info_success = out
+    if success == "terminated":
+        ok, fraction = terminated, float(terminated.mean())
+    elif success == "survived":
+        ok, fraction = ~terminated, float((~terminated).mean())
+    elif info_success is not None and np.isfinite(info_success).all():
+        ok, fraction = info_success.astype(bool), float(info_success.mean())
+    else:
+        ok, fraction = np.zeros(n_episodes, bool), float("nan")
+    return GymEvaluation(float(returns.mean()), float(lengths.mean()), fraction, returns, lengths, ok)
+
+
+class _OneEnv:
+    """One environment behind the few vector-env calls :func:`_run_batch` makes."""
+
+    def __init__(self, env):
+        self.env, self.num_envs = env, 1
+        self.single_action_space = env.action_space
+
+    def reset(self, seed):
+        obs, info = self.env.reset(seed=int(seed[0]))
+        return obs[None, :], info
+
+    def step(self, actions):
+        obs, r, term, trunc, info = self.env.step(actions[0])
+        if "is_success" in info:
+            info = {"is_success": np.array([info["is_success"]]), "_is_success": np.array([True])}
+        return obs[None, :], np.array([r]), np.array([term]), np.array([trunc]), info
+
+
+def _run_batch(vec, policy, seeds, max_steps):
+    """Run every sub-environment for one episode; (returns, lengths, terminated, is_success)."""
+    n = vec.num_envs
+    start = int(vec.single_action_space.start)
+    obs, _ = vec.reset(seed=[int(s) for s in seeds])
+    returns, lengths = np.zeros(n), np.zeros(n, dtype=np.int64)
+    terminated, running = np.zeros(n, bool), np.ones(n, bool)
+    info_success = np.full(n, np.nan)
+    while running.any() and (max_steps is None or lengths.max() < max_steps):
+        actions = np.zeros(n, dtype=np.int64)
+        actions[running] = np.asarray(policy(np.asarray(obs, dtype=np.float64)[running]), dtype=np.int64)
+        obs, r, term, trunc, info = vec.step(actions + start)
+        returns[running] += r[running]
+        lengths[running] += 1
+        if "is_success" in info:
+            got = running & info.get("_is_success", np.ones(n, bool))
+            info_success[got] = np.asarray(info["is_success"], float)[got]
+        terminated |= running & term
+        running &= ~(term | trunc)
+    return returns, lengths, terminated, info_success
