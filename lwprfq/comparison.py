@@ -11,7 +11,9 @@ from collections import defaultdict
 
 import numpy as np
 
-from .report import PAPER_TABLE1, PAPER_TABLE2, VARIANT_NAMES, load_records, markdown
+from .experiments.paper import TABLE1_MAX_STEPS
+from .report import PAPER_TABLE1, PAPER_TABLE2, VARIANT_NAMES, load_records, markdown, mean_columns, success_columns
+from .stats import interval_text, median_interval
 
 METHOD_NAMES = VARIANT_NAMES | {"trees": "Fitted-Q + extra trees (Ernst et al.)", "lspi": "LSPI, RBF features"}
 
@@ -49,6 +51,7 @@ def table1_comparison(records) -> list[dict]:
         won = [r["result"]["iterations"] for r in runs if r["result"]["success"]]
         rows.append({"method": method, "n_trajectories": size, "successes": len(won), "runs": len(runs),
                      "paper": PAPER_TABLE1.get(method, {}).get(size),
+                     **success_columns(len(won), len(runs), PAPER_TABLE1.get(method, {}).get(size)),
                      "median_iterations_to_success": float(np.median(won)) if won else None,
                      "seconds_per_run": _seconds(runs)})
     return rows
@@ -63,10 +66,10 @@ def mountain_car_comparison(records) -> list[dict]:
         en = np.array([x["E[n]"] for x in res], dtype=float)
         br = np.array([x["bellman_residual"] for x in res])
         rows.append({"method": method, "n_trajectories": size, "runs": len(runs),
-                     "E[n]": float(np.nanmean(en)) if np.isfinite(en).any() else float("nan"),
-                     "E[n]_sd": float(np.nanstd(en)) if np.isfinite(en).any() else float("nan"),
+                     **mean_columns("E[n]", en, (0, np.inf)),
                      "success": float(np.mean([x["success"] for x in res])),
                      "bellman_residual_median": float(np.median(br)),
+                     "bellman_residual_median_95ci": interval_text(*median_interval(br)),
                      "bellman_residual_q25": float(np.quantile(br, 0.25)),
                      "bellman_residual_q75": float(np.quantile(br, 0.75)),
                      "iterations": float(np.mean([x["iterations"] for x in res])),
@@ -79,8 +82,8 @@ def table2_comparison(records) -> list[dict]:
     rows = []
     for (method, k), runs in _ordered(_groups(records, "n_noise")):
         lengths = [r["result"]["average_length"] for r in runs]
-        rows.append({"method": method, "n_noise": k, "average_length": float(np.mean(lengths)),
-                     "sd": float(np.std(lengths)), "runs": len(runs),
+        rows.append({"method": method, "n_noise": k, **mean_columns("average_length", lengths, (0, TABLE1_MAX_STEPS)),
+                     "runs": len(runs),
                      "paper": PAPER_TABLE2.get(k) if method == "constant_D" else None,
                      "seconds_per_run": _seconds(runs)})
     return rows
@@ -237,18 +240,18 @@ def readme_lines(results_dir) -> list[str]:
     parts = []
     if "table1_baselines" in tables:
         parts += ["**Baselines, Table I** (same data as the constant-D runs; seconds per run on one core):", "",
-                  markdown(tables["table1_baselines"], ["method", "n_trajectories", "successes", "runs",
+                  markdown(tables["table1_baselines"], ["method", "n_trajectories", "successes", "runs", "success_95ci",
                                                         "median_iterations_to_success", "seconds_per_run"]), ""]
     if "mountain_car_baselines" in tables:
         parts += ["**Baselines, mountain car** (LWPR: constant D, d = 25; same data):", "",
-                  markdown(tables["mountain_car_baselines"], ["method", "n_trajectories", "runs", "E[n]", "success",
+                  markdown(tables["mountain_car_baselines"], ["method", "n_trajectories", "runs", "E[n]", "E[n]_95ci", "success",
                                                               "bellman_residual_median", "iterations",
                                                               "seconds_per_run"], digits=3), "",
                   "![baselines on mountain car](paper_figures/mountain_car_baselines.png)", ""]
     if "table2_baselines" in tables:
         parts += ["**Baselines, Table II** (same data):", "",
-                  markdown(tables["table2_baselines"], ["method", "n_noise", "average_length", "sd", "runs",
-                                                        "seconds_per_run"], digits=4), ""]
+                  markdown(tables["table2_baselines"], ["method", "n_noise", "average_length", "average_length_sd",
+                                                        "average_length_95ci", "runs", "seconds_per_run"], digits=4), ""]
     if "relevance" in tables:
         parts += ["**Relevance of the inputs** (Table II's LWPR models: share of each input in the PLS directions, "
                   "fields pooled and weighted by their data; `notebooks/03_table2_noisy_pendulum.ipynb`):", "",

@@ -79,16 +79,19 @@ README_END = "<!-- results:end -->"
 
 def readme_block(results_dir=None) -> str:
     """The README's results section: both tables and the four figures."""
-    parts = []
+    parts = ["Intervals are 95 %: exact (Clopper-Pearson) for counts of successes, Student's t over runs for "
+             "means (cut at the range a mean can take), a percentile bootstrap for medians; `fisher_p` is the "
+             "two-sided Fisher exact test of our count against the paper's (`lwprfq.stats`).", ""]
     t1 = load_records("table1", results_dir)
     if t1:
         parts += ["**Table I** (inverted pendulum; successful runs of ten; `paper` is the paper's number):", "",
-                  markdown(table1_rows(t1), ["variant", "n_trajectories", "successes", "runs", "paper",
-                                             "median_iterations_to_success"]), ""]
+                  markdown(table1_rows(t1), ["variant", "n_trajectories", "successes", "runs", "success_95ci", "paper",
+                                             "fisher_p", "median_iterations_to_success"]), ""]
     t2 = load_records("table2", results_dir)
     if t2:
         parts += ["**Table II** (pendulum with k noise problems; average balance time of 3000):", "",
-                  markdown(table2_rows(t2), ["n_noise", "average_length", "sd", "runs", "paper", "rfs_per_action"], digits=4), ""]
+                  markdown(table2_rows(t2), ["n_noise", "average_length", "average_length_sd", "average_length_95ci", "runs", "paper",
+                                             "rfs_per_action"], digits=4), ""]
     parts += readme_lines(results_dir)
     figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in FIGURES.items()
             if load_records(FIGURES[name][0], results_dir)]

@@ -15,7 +15,9 @@ from collections import defaultdict
 
 import numpy as np
 
+from .experiments.paper import TABLE1_MAX_STEPS
 from .experiments.records import load_records  # noqa: F401  (the records the tables read)
+from .stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
 
 #: The paper's published numbers, for the columns beside ours.
 PAPER_TABLE1 = {
@@ -76,21 +78,44 @@ def table1_rows(records) -> list[dict]:
                 "successes": len(won),
                 "runs": len(runs),
                 "paper": PAPER_TABLE1[variant].get(size),
+                **success_columns(len(won), len(runs), PAPER_TABLE1[variant].get(size)),
                 "median_iterations_to_success": float(np.median([x["iterations"] for x in won])) if won else None,
                 "mean_transitions": float(np.mean([x["n_transitions"] for x in runs])),
             })
     return rows
 
 
+def success_columns(successes: int, runs: int, paper: int | None, paper_runs: int = 10) -> dict:
+    """The exact 95 % interval of the success probability and, beside a paper's count, Fisher's p."""
+    out = {"success_95ci": interval_text(*proportion_interval(successes, runs))}
+    if paper is not None:
+        out["fisher_p"] = fisher_p(successes, runs, paper, paper_runs)
+    return out
+
+
+def mean_columns(name: str, values, bounds=None) -> dict:
+    """Mean and standard deviation of ``values`` over runs; with ``bounds``, the t interval too.
+
+    The columns are ``name``, ``name_sd`` and ``name_95ci``; ``bounds`` is the
+    range the mean can take (see :func:`lwprfq.stats.mean_interval`).
+    """
+    x = np.asarray(values, dtype=float)
+    ok = x[np.isfinite(x)]
+    out = {name: float(ok.mean()) if ok.size else float("nan"), name + "_sd": float(ok.std()) if ok.size else float("nan")}
+    if bounds is not None:
+        out[name + "_95ci"] = interval_text(*mean_interval(ok, bounds=bounds))
+    return out
+
+
 def table2_rows(records) -> list[dict]:
+    """Table II's average balance time per number of noise problems: mean, sd, t interval, paper."""
     groups = defaultdict(list)
     for r in records:
         groups[r["setting"]["n_noise"]].append(r["result"])
     return [
         {
             "n_noise": k,
-            "average_length": float(np.mean([x["average_length"] for x in groups[k]])),
-            "sd": float(np.std([x["average_length"] for x in groups[k]])),
+            **mean_columns("average_length", [x["average_length"] for x in groups[k]], (0, TABLE1_MAX_STEPS)),
             "runs": len(groups[k]),
             "paper": PAPER_TABLE2.get(k),
             "rfs_per_action": float(np.mean([np.mean(x["n_rfs"]) for x in groups[k]])),
@@ -108,17 +133,17 @@ def mountain_car_rows(records, parameter: str) -> list[dict]:
     for (value, size), runs in sorted(groups.items()):
         en = np.array([x["E[n]"] for x in runs], dtype=float)
         row = {parameter: value, "n_trajectories": size, "runs": len(runs)}
-        for name, arr in (
-            ("E[n]", en),
-            ("success", np.array([x["success"] for x in runs])),
-            ("bellman_residual", np.array([x["bellman_residual"] for x in runs])),
-            ("bellman_residual_zero_q", np.array([x["bellman_residual_zero_q"] for x in runs])),
+        for name, arr, bounds in (
+            ("E[n]", en, (0, np.inf)),
+            ("success", np.array([x["success"] for x in runs]), (0, 1)),
+            ("bellman_residual", np.array([x["bellman_residual"] for x in runs]), None),
+            ("bellman_residual_zero_q", np.array([x["bellman_residual_zero_q"] for x in runs]), None),
         ):
-            ok = arr[np.isfinite(arr)]
-            row[name] = float(ok.mean()) if ok.size else float("nan")
-            row[name + "_sd"] = float(ok.std()) if ok.size else float("nan")
-            if name == "bellman_residual":
+            row |= mean_columns(name, arr, bounds)
+            if name == "bellman_residual":  # heavy-tailed: the interval is its median's
+                ok = arr[np.isfinite(arr)]
                 row[name + "_median"] = float(np.median(ok)) if ok.size else float("nan")
+                row[name + "_median_95ci"] = interval_text(*median_interval(ok))
                 row[name + "_q25"] = float(np.quantile(ok, 0.25)) if ok.size else float("nan")
                 row[name + "_q75"] = float(np.quantile(ok, 0.75)) if ok.size else float("nan")
                 # a residual above 1 means Q left the range of the returns (|Q| <= 1)
@@ -155,10 +180,14 @@ def heuristic_rows(records, grid_records=(), sizes=None) -> list[dict]:
         if "E[n]" in runs[0]:
             en = np.array([x["E[n]"] for x in runs], dtype=float)
             row["E[n]"] = float(np.nanmean(en)) if np.isfinite(en).any() else float("nan")
-            row["success"] = float(np.mean([x["success"] for x in runs]))
+            row["E[n]_95ci"] = interval_text(*mean_interval(en, bounds=(0, np.inf)))
+            success = [x["success"] for x in runs]
+            row["success"] = float(np.mean(success))
+            row["success_95ci"] = interval_text(*mean_interval(success, bounds=(0, 1)))
             row["bellman_residual_median"] = float(np.median([x["bellman_residual"] for x in runs]))
         else:
             row["successes"] = sum(x["success"] for x in runs)
+            row["success_95ci"] = interval_text(*proportion_interval(row["successes"], len(runs)))
         rows.append(row)
     order = {"grid": 0, "global": 1, "local": 2, "learning": 3}
 
@@ -202,7 +231,7 @@ def markdown(rows: list[dict], columns: list[str] | None = None, digits: int = 3
         if v is None:
             return "-"
         if isinstance(v, float):
-            return f"{v:.{digits}g}"
+            return number_text(v, digits)
         return str(v)
 
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]

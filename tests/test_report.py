@@ -56,7 +56,7 @@ def test_readme_results_block_is_rewritten(tmp_path):
     readme.write_text("intro\n<!-- results:start -->\nold numbers\n<!-- results:end -->\noutro\n")
     assert figures.update_readme(readme, tmp_path / "results")
     text = readme.read_text()
-    assert "old numbers" not in text and "| constant_D | 50 | 2 | 3 | 0 |" in text
+    assert "old numbers" not in text and "| constant_D | 50 | 2 | 3 | [0.0943, 0.992] | 0 | 0.0385 |" in text
     assert text.startswith("intro\n") and text.endswith("outro\n") and "figure1.png" in text
     assert not figures.update_readme(tmp_path / "missing.md", tmp_path / "results")
 
