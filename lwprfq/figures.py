@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .claims import ledger
 from .comparison import readme_lines, write_comparisons
 from .experiments.records import load_records
 from .report import (FIGURES, csv_text, heuristic_rows, markdown, mountain_car_rows, plot_heuristic, plot_mountain_car,
@@ -60,6 +61,9 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         plot_heuristic(mc_rows, pend_rows, axes)
         save_figure(fig, "d_heuristic")
     write_comparisons(results_dir, save_table, save_figure)
+    claims = ledger(results_dir)
+    if claims:
+        save_table("claims", claims)
     for name, (experiment, parameter, criterion, title) in FIGURES.items():
         records = load_records(experiment, results_dir)
         if not records:
@@ -82,6 +86,11 @@ def readme_block(results_dir=None) -> str:
     parts = ["Intervals are 95 %: exact (Clopper-Pearson) for counts of successes, Student's t over runs for "
              "means (cut at the range a mean can take), a percentile bootstrap for medians; `fisher_p` is the "
              "two-sided Fisher exact test of our count against the paper's (`lwprfq.stats`).", ""]
+    claims = ledger(results_dir)
+    if claims:
+        parts += ["**The claims ledger** (`paper_figures/claims.md`): each claim of the paper, our number with its "
+                  "95 % interval, and a verdict by the rule its condition states (`lwprfq.claims`):", "",
+                  markdown(claims, ["claim", "section", "paper", "ours (95 % interval)", "verdict", "condition"]), ""]
     t1 = load_records("table1", results_dir)
     if t1:
         parts += ["**Table I** (inverted pendulum; successful runs of ten; `paper` is the paper's number):", "",

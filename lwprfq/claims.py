@@ -1,0 +1,242 @@
+"""The claims ledger: every claim of the paper, our number with its interval, and a verdict.
+
+Each claim is a function of the records that returns one row: the claim
+(quoted briefly) and its section, the paper's number, ours with a 95 %
+interval (see :mod:`lwprfq.stats`), a verdict from :data:`VERDICTS` and the
+condition it rests on, and where the evidence is.  The verdicts follow the
+rules written in each function, applied to the numbers; none is typed in.
+``python -m lwprfq figures`` writes the ledger to ``paper_figures/claims.md``
+and ``.csv``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import stats as sps
+
+from .comparison import _pooled, relevance_rows
+from .experiments.records import load_records
+from .report import PAPER_TABLE1, PAPER_TABLE2, heuristic_rows, mountain_car_rows, table1_rows, table2_rows
+from .stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
+
+VERDICTS = ("holds", "holds in part", "does not hold", "not comparable")
+ALPHA = 0.05  #: the level of every test behind a verdict
+NB = {1: "notebooks/01_table1_inverted_pendulum.ipynb", 2: "notebooks/02_mountain_car_figures.ipynb",
+      3: "notebooks/03_table2_noisy_pendulum.ipynb", 4: "notebooks/04_d_initialisation_heuristic.ipynb"}
+
+
+def _row(claim, section, paper, ours, verdict, condition, evidence) -> dict:
+    assert verdict in VERDICTS, verdict
+    return {"claim": claim, "section": section, "paper": paper, "ours (95 % interval)": ours, "verdict": verdict,
+            "condition": condition, "evidence": evidence}
+
+
+def _share(k: int, n: int) -> str:
+    return f"{k}/{n} {interval_text(*proportion_interval(k, n), 2)}"
+
+
+def _by_count(agree: int, total: int) -> str:
+    """holds when every comparison agrees, does not hold when none does, holds in part otherwise."""
+    return "holds" if agree == total else "does not hold" if agree == 0 else "holds in part"
+
+
+def table1_claims(records) -> list[dict]:
+    """One row per variant: our successes of ten against the paper's, Fisher's test at each size."""
+    rows = []
+    table = table1_rows(records)
+    for variant, paper in PAPER_TABLE1.items():
+        sel = [r for r in table if r["variant"] == variant]
+        differ = [f"{r['n_trajectories']} trajectories (p = {number_text(r['fisher_p'], 2)})" for r in sel
+                  if r["fisher_p"] < ALPHA]
+        ours = "; ".join(_share(r["successes"], r["runs"]) for r in sel)
+        cond = ("no size differs from the paper's count" if not differ else
+                "ours differs at " + ", ".join(differ)) + f"; two-sided Fisher exact test at {ALPHA}"
+        rows.append(_row(f"Table I, {variant.replace('_', ' ')}: successes of 10 at 50/100/200 trajectories",
+                         "V.B, Table I", ", ".join(str(paper[r["n_trajectories"]]) for r in sel), ours,
+                         _by_count(len(sel) - len(differ), len(sel)), cond, NB[1] + ", Table I"))
+    return rows
+
+
+def online_claim(records) -> dict:
+    """'The online version performs well': consistent with the paper's counts, and the best variant at 200?"""
+    table = table1_rows(records)
+    online = [r for r in table if r["variant"] == "online"]
+    largest = max(r["n_trajectories"] for r in table)
+    best_other = max(r["successes"] for r in table if r["n_trajectories"] == largest and r["variant"] != "online")
+    top = next(r for r in online if r["n_trajectories"] == largest)
+    consistent = all(r["fisher_p"] >= ALPHA for r in online)
+    best = top["successes"] >= best_other
+    cond = (f"consistent with the paper's counts at every size: {'yes' if consistent else 'no'}; best variant at "
+            f"{largest} trajectories: {'yes' if best else 'no'} ({top['successes']} against {best_other})")
+    return _row("the online version performs well on the pendulum", "V.B, VI",
+                f"{PAPER_TABLE1['online'][largest]}/10 at {largest}, the best variant", _share(top["successes"], top["runs"]),
+                _by_count(consistent + best, 2), cond, NB[1])
+
+
+def learning_converges_claim(records) -> dict:
+    """'Learning D converges really fast, then diverges': the iterations to a first success (Table I)."""
+    table = [r for r in table1_rows(records) if r["variant"] == "learning_D"]
+    runs = [x["result"]["iterations"] for x in records if x["setting"]["variant"] == "learning_D" and x["result"]["success"]]
+    median = float(np.median(runs)) if runs else float("nan")
+    fast = bool(runs) and median <= 10
+    won = sum(r["successes"] for r in table)
+    return _row("learning D converges fast (a very good policy within ten iterations), then diverges", "V.B",
+                "within 10 iterations", f"median {number_text(median)} iterations to the first success, "
+                f"{interval_text(*median_interval(runs), 2)}, in {won} of {sum(r['runs'] for r in table)} runs",
+                "holds in part" if fast else "does not hold",
+                "the fast convergence is measured; the divergence after it is not: Table I stops at the first "
+                "success (the 200-iteration curves of issue 10's sensitivity study are not yet run)", NB[1])
+
+
+def figure1_claim(records, d: float = 25.0) -> dict:
+    """'Only 40 to 60 steps': E[n] of constant D (figure 1's d = 25) at 50 trajectories and more."""
+    rows = [r for r in mountain_car_rows(records, "d") if r["d"] == d and r["n_trajectories"] >= 50]
+    inside = [r for r in rows if _overlaps(mean_interval([x["result"]["E[n]"] for x in records
+                                                          if x["setting"] == {"d": d, "n_trajectories": r["n_trajectories"]}],
+                                                         bounds=(0, np.inf)), (40, 60))]
+    ours = "; ".join(f"{r['n_trajectories']}: {number_text(r['E[n]'])} {r['E[n]_95ci']}" for r in rows)
+    return _row("E[n] of only 40 to 60 steps (constant D)", "V.C.1, Fig. 1", "40 to 60", ours,
+                _by_count(len(inside), len(rows)),
+                f"d = {d:g}, sizes of 50 trajectories and more; t interval over runs overlapping [40, 60] at "
+                f"{len(inside)} of {len(rows)} sizes", NB[2] + ", figure 1")
+
+
+def _overlaps(interval, target) -> bool:
+    return np.isfinite(interval[0]) and interval[0] <= target[1] and interval[1] >= target[0]
+
+
+def instability_claim(constant, learning) -> dict:
+    """'Learning D induces instability' (figures 2 and 4): do its runs diverge (residual > 1) more often?"""
+    div_c, n_c = sum(r["result"]["bellman_residual"] > 1 for r in constant), len(constant)
+    div_l, n_l = sum(r["result"]["bellman_residual"] > 1 for r in learning), len(learning)
+    p = fisher_p(div_l, n_l, div_c, n_c)
+    more = div_l / n_l > div_c / n_c and p < ALPHA
+    return _row("learning D makes E[n] and the Bellman residual unstable", "V.C, Figs. 2 and 4", "unstable",
+                f"diverged runs: learning D {_share(div_l, n_l)}, constant D {_share(div_c, n_c)}",
+                "holds" if more else "does not hold",
+                f"a run diverges when its Bellman residual exceeds 1 (Q outside the returns' range); Fisher p = "
+                f"{number_text(p, 2)}", NB[2] + ", figures 2 and 4")
+
+
+def residual_claim(records, d: float = 25.0) -> dict:
+    """'The Bellman residual is around 1e-6': the median residual of constant D at the largest size."""
+    largest = max(r["setting"]["n_trajectories"] for r in records)
+    sel = [r["result"] for r in records if r["setting"] == {"d": d, "n_trajectories": largest}]
+    br = [x["bellman_residual"] for x in sel]
+    low, high = median_interval(br)
+    zero = float(np.median([x["bellman_residual_zero_q"] for x in sel]))
+    near = np.isfinite(low) and low <= 1e-5 and high >= 1e-7  # within an order of magnitude of 1e-6
+    return _row("the Bellman residual is around 1e-6 (constant D)", "V.C.2, Fig. 3", "1e-6",
+                f"median {number_text(float(np.median(br)))} {interval_text(low, high)}",
+                "holds" if near else "does not hold",
+                f"d = {d:g}, {largest} trajectories, eq. 11 on independent pairs; 'around' read as within a factor "
+                f"10; Q = 0 scores {number_text(zero)}", NB[2] + ", figure 3")
+
+
+def table2_claims(records) -> list[dict]:
+    """Table II: our average length against the paper's, with three and four noise problems."""
+    rows = []
+    for r in table2_rows(records):
+        if r["paper"] is None:
+            continue
+        low, high = mean_interval([x["result"]["average_length"] for x in records
+                                   if x["setting"]["n_noise"] == r["n_noise"]], bounds=(0, 3000))
+        verdict = "does not hold" if high < r["paper"] else "holds"
+        where = "above" if low > r["paper"] else "below" if high < r["paper"] else "around"
+        rows.append(_row(f"Table II, {r['n_noise']} noise problems: the pendulum is solved", "V.D, Table II",
+                         str(r["paper"]), f"{number_text(r['average_length'])} {interval_text(low, high)}", verdict,
+                         f"our t interval over {r['runs']} runs lies {where} the paper's length", NB[3] + ", Table II"))
+    return rows
+
+
+def relevance_claim(records) -> dict:
+    """'Only relevant dimensions are selected': the PLS directions' share on the pendulum's inputs, per run."""
+    rows = relevance_rows(records)
+    per_k = []
+    for r in rows:
+        runs = [x for x in records if x["setting"]["n_noise"] == r["n_noise"]]
+        shares = [_pooled([x], "directions")[2][:2].sum() for x in runs]
+        per_k.append((r["n_noise"], float(np.mean(shares)), mean_interval(shares, bounds=(0, 1)), 2 / (2 + r["n_noise"])))
+    mostly = [k for k, m, ci, _ in per_k if ci[0] >= 0.9]
+    above = [k for k, m, ci, u in per_k if ci[0] > u]
+    ours = "; ".join(f"k = {k}: {number_text(m)} {interval_text(*ci)}" for k, m, ci, _ in per_k)
+    verdict = "holds" if len(mostly) == len(per_k) else "holds in part" if len(above) == len(per_k) else "does not hold"
+    return _row("only the relevant dimensions are selected", "V.D", "not measured (a statement)", ours, verdict,
+                "share of the PLS directions on the pendulum's two inputs, t interval over runs; 'only' read as at "
+                f"least 0.9: met for k in {mostly}; above the share of inputs treated alike for k in {above}",
+                NB[3] + ", relevance")
+
+
+def competitive_claim(t1, t1b, t2, t2b) -> dict:
+    """'Competitive': constant D against the better baseline, Table I by size and Table II by noise problem."""
+    checks, worse = [], []
+    by = {}
+    for r in t1 + t1b:
+        key = (r["setting"].get("method", r["setting"].get("variant")), r["setting"]["n_trajectories"])
+        by.setdefault(key, []).append(r["result"]["success"])
+    for size in sorted({k[1] for k in by}):
+        ours = by.get(("constant_D", size), [])
+        for method in ("trees", "lspi"):
+            theirs = by.get((method, size), [])
+            if ours and theirs:
+                p = fisher_p(sum(ours), len(ours), sum(theirs), len(theirs))
+                ok = sum(ours) / len(ours) >= sum(theirs) / len(theirs) or p >= ALPHA
+                checks.append(ok)
+                if not ok:
+                    worse.append(f"Table I at {size} against {method} ({sum(ours)} against {sum(theirs)} of 10)")
+    lengths = {}
+    for r in t2 + t2b:
+        lengths.setdefault((r["setting"].get("method", "constant_D"), r["setting"]["n_noise"]), []).append(
+            r["result"]["average_length"])
+    for (method, k), theirs in lengths.items():
+        ours = lengths.get(("constant_D", k), [])
+        if method != "constant_D" and len(ours) > 1 and len(theirs) > 1:
+            p = sps.mannwhitneyu(ours, theirs, alternative="less").pvalue
+            checks.append(bool(p >= ALPHA))
+            if p < ALPHA:
+                worse.append(f"Table II, k = {k}, against {method} ({number_text(np.mean(ours))} against "
+                             f"{number_text(np.mean(theirs))})")
+    return _row("competitive with the state of the art (constant D)", "VI", "not measured against a baseline",
+                f"not worse than a baseline in {sum(checks)} of {len(checks)} comparisons",
+                _by_count(sum(checks), len(checks)),
+                "Table I: successes against the trees and LSPI per size (Fisher); Table II: lengths against LSPI "
+                "per noise problem (one-sided Mann-Whitney U; the trees ran once); worse: "
+                + ("; ".join(worse) or "none"), NB[1] + ", " + NB[3])
+
+
+def heuristic_claim(pendulum, mountain_car, grid) -> dict:
+    """Section VI's heuristic, which the paper proposes without measuring it."""
+    pend = heuristic_rows(pendulum)
+    best = max((r for r in pend if not r["method"].startswith("grid")), key=lambda r: r["successes"])
+    best_grid = max((r for r in pend if r["method"].startswith("grid")), key=lambda r: r["successes"])
+    sizes = {r["setting"]["n_trajectories"] for r in mountain_car}
+    mc = [r for r in heuristic_rows(mountain_car, grid, sizes) if not r["method"].startswith("grid")]
+    mc_best = max(mc, key=lambda r: r["success"])
+    return _row("initialise D from the distance between successive states", "VI", "not measured",
+                f"pendulum: best {best['method']} {_share(best['successes'], best['runs'])} (best {best_grid['method']}: "
+                f"{_share(best_grid['successes'], best_grid['runs'])}); mountain car: best "
+                f"{mc_best['method']} at {mc_best['n_trajectories']} trajectories, success "
+                f"{number_text(mc_best['success'])} {mc_best['success_95ci']}", "not comparable",
+                "the paper gives no number to compare; the heuristic against the d grid is in notebook 04", NB[4])
+
+
+def ledger(results_dir=None) -> list[dict]:
+    """Every row whose records are present, in the paper's order."""
+    load = lambda name: load_records(name, results_dir)  # noqa: E731
+    t1, mc_c, mc_l, t2 = load("table1"), load("mountain_car_constant_D"), load("mountain_car_learning_D"), load("table2")
+    rows = []
+    if t1:
+        rows += table1_claims(t1) + [online_claim(t1), learning_converges_claim(t1)]
+    if mc_c:
+        rows += [figure1_claim(mc_c), residual_claim(mc_c)]
+    if mc_c and mc_l:
+        rows.append(instability_claim(mc_c, mc_l))
+    if t2:
+        rows += table2_claims(t2) + [relevance_claim(t2)]
+    t1b, t2b = load("table1_baselines"), load("table2_baselines")
+    if t1 and t2 and t1b and t2b:
+        rows.append(competitive_claim(t1, t1b, t2, t2b))
+    heur = [load("d_heuristic_pendulum"), load("d_heuristic_mountain_car") + load("d_heuristic_mountain_car_learning")]
+    if all(heur) and mc_c:
+        rows.append(heuristic_claim(heur[0], heur[1], mc_c))
+    return rows

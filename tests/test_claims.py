@@ -1,0 +1,55 @@
+"""The claims ledger: verdicts follow the records, by the rules the rows state."""
+
+from __future__ import annotations
+
+from lwprfq import claims, figures
+from lwprfq.report import PAPER_TABLE1
+
+from test_report import write
+
+
+def table1_records(root, successes):
+    """Ten runs per variant and size; ``successes(variant, size)`` of them succeed at iteration 5."""
+    for variant in PAPER_TABLE1:
+        for size in (50, 100, 200):
+            for run in range(10):
+                write(root, "table1", {"variant": variant, "n_trajectories": size}, run,
+                      {"success": run < successes(variant, size), "iterations": 5, "n_transitions": 9 * size})
+
+
+def verdicts(root):
+    return {r["claim"]: r["verdict"] for r in claims.ledger(root)}
+
+
+def test_table1_verdicts_follow_the_fisher_test(tmp_path):
+    table1_records(tmp_path / "paper", lambda v, n: PAPER_TABLE1[v][n])
+    table1_records(tmp_path / "opposite", lambda v, n: 10 if PAPER_TABLE1[v][n] < 5 else 0)
+    same, opposite = verdicts(tmp_path / "paper"), verdicts(tmp_path / "opposite")
+    for variant in ("constant D", "learning D", "online"):
+        key = f"Table I, {variant}: successes of 10 at 50/100/200 trajectories"
+        assert same[key] == "holds" and opposite[key] == "does not hold"
+    online = "the online version performs well on the pendulum"
+    assert same[online] == "holds"  # the paper's counts make it the best variant at 200
+    assert opposite[online] == "holds in part"  # 0 of 10 at 200 differs from 9, yet no variant does better
+    table1_records(tmp_path / "worst", lambda v, n: 0 if v == "online" else 10)
+    assert verdicts(tmp_path / "worst")[online] == "does not hold"
+
+
+def test_rows_carry_every_column_and_a_known_verdict(tmp_path):
+    table1_records(tmp_path, lambda v, n: 5)
+    for i, (d, e) in enumerate(((25.0, 50.0), (25.0, 52.0), (25.0, 90.0))):
+        write(tmp_path, "mountain_car_constant_D", {"d": d, "n_trajectories": 100}, i,
+              {"E[n]": e, "success": 1.0, "bellman_residual": 2e-6 * (i + 1), "bellman_residual_zero_q": 1e-2})
+    rows = claims.ledger(tmp_path)
+    assert {r["verdict"] for r in rows} <= set(claims.VERDICTS)
+    by = {r["claim"]: r for r in rows}
+    assert by["E[n] of only 40 to 60 steps (constant D)"]["verdict"] == "holds"
+    assert by["the Bellman residual is around 1e-6 (constant D)"]["verdict"] == "holds"
+    assert "[" in by["the Bellman residual is around 1e-6 (constant D)"]["ours (95 % interval)"]
+
+
+def test_figures_write_the_ledger(tmp_path):
+    table1_records(tmp_path / "results", lambda v, n: 5)
+    written = figures.write_all(tmp_path / "results", tmp_path / "out")
+    assert tmp_path / "out" / "claims.md" in written
+    assert "| verdict |" in (tmp_path / "out" / "claims.md").read_text()
