@@ -16,13 +16,15 @@ from scipy import stats as sps
 
 from .comparison import _pooled, relevance_rows
 from .experiments.records import load_records
-from .report import PAPER_TABLE1, PAPER_TABLE2, heuristic_rows, mountain_car_rows, table1_rows, table2_rows
+from .report import PAPER_TABLE1, heuristic_rows, mountain_car_rows, table1_rows, table2_rows
 from .stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
+from .sweeps import best_d, convergence_rows, table1_by_d
 
 VERDICTS = ("holds", "holds in part", "does not hold", "not comparable")
 ALPHA = 0.05  #: the level of every test behind a verdict
 NB = {1: "notebooks/01_table1_inverted_pendulum.ipynb", 2: "notebooks/02_mountain_car_figures.ipynb",
-      3: "notebooks/03_table2_noisy_pendulum.ipynb", 4: "notebooks/04_d_initialisation_heuristic.ipynb"}
+      3: "notebooks/03_table2_noisy_pendulum.ipynb", 4: "notebooks/04_d_initialisation_heuristic.ipynb",
+      5: "notebooks/05_sensitivity.ipynb"}
 
 
 def _row(claim, section, paper, ours, verdict, condition, evidence) -> dict:
@@ -40,17 +42,26 @@ def _by_count(agree: int, total: int) -> str:
     return "holds" if agree == total else "does not hold" if agree == 0 else "holds in part"
 
 
-def table1_claims(records) -> list[dict]:
-    """One row per variant: our successes of ten against the paper's, Fisher's test at each size."""
+def table1_claims(records, sweep=()) -> list[dict]:
+    """One row per variant: our successes of ten against the paper's, Fisher's test at each size.
+
+    With the d sweep of notebook 05 (``sweep``), the condition names the d at which the paper's
+    counts appear.
+    """
     rows = []
     table = table1_rows(records)
+    at_d = {r["variant"]: r["d_as_paper"] for r in best_d(table1_by_d(sweep, records))} if sweep else {}
     for variant, paper in PAPER_TABLE1.items():
         sel = [r for r in table if r["variant"] == variant]
+        if not sel:
+            continue
         differ = [f"{r['n_trajectories']} trajectories (p = {number_text(r['fisher_p'], 2)})" for r in sel
                   if r["fisher_p"] < ALPHA]
         ours = "; ".join(_share(r["successes"], r["runs"]) for r in sel)
         cond = ("no size differs from the paper's count" if not differ else
                 "ours differs at " + ", ".join(differ)) + f"; two-sided Fisher exact test at {ALPHA}"
+        if variant in at_d:
+            cond += f"; in the d sweep of {NB[5]} the paper's counts appear at d = {at_d[variant]}"
         rows.append(_row(f"Table I, {variant.replace('_', ' ')}: successes of 10 at 50/100/200 trajectories",
                          "V.B, Table I", ", ".join(str(paper[r["n_trajectories"]]) for r in sel), ours,
                          _by_count(len(sel) - len(differ), len(sel)), cond, NB[1] + ", Table I"))
@@ -62,6 +73,8 @@ def online_claim(records) -> dict:
     table = table1_rows(records)
     online = [r for r in table if r["variant"] == "online"]
     largest = max(r["n_trajectories"] for r in table)
+    if not any(r["n_trajectories"] == largest for r in online) or len({r["variant"] for r in table}) < 2:
+        return None
     best_other = max(r["successes"] for r in table if r["n_trajectories"] == largest and r["variant"] != "online")
     top = next(r for r in online if r["n_trajectories"] == largest)
     consistent = all(r["fisher_p"] >= ALPHA for r in online)
@@ -73,9 +86,25 @@ def online_claim(records) -> dict:
                 _by_count(consistent + best, 2), cond, NB[1])
 
 
-def learning_converges_claim(records) -> dict:
-    """'Learning D converges really fast, then diverges': the iterations to a first success (Table I)."""
+def learning_converges_claim(records, curves=()) -> dict:
+    """'Learning D converges really fast, then diverges': Table I's first successes and, with notebook
+    05's 200-iteration curves, how many runs lose the policy they reached (holds if most do)."""
+    if any(r["setting"]["variant"] == "learning_D" for r in curves):
+        row = next(r for r in convergence_rows(curves) if r["variant"] == "learning_D")
+        others = "; ".join(f"{r['variant'].replace('_', ' ')} {r['lost_it_by_the_end']} of {r['reached_goal']}"
+                           for r in convergence_rows(curves) if r["variant"] != "learning_D")
+        fast = row["reached_goal"] > 0 and row["median_first_iteration"] <= 10
+        diverges = fast and row["lost_it_by_the_end"] > row["reached_goal"] / 2
+        return _row("learning D converges fast (a very good policy within ten iterations), then diverges", "V.B",
+                    "within 10 iterations, then worse",
+                    f"first success at iteration {number_text(row['median_first_iteration'])} (median), lost by "
+                    f"iteration 200 in {row['lost_it_by_the_end']} of {row['reached_goal']} runs {row['lost_95ci']}",
+                    "holds" if diverges else "holds in part" if fast else "does not hold",
+                    f"{row['n_trajectories']} trajectories, 200 iterations without stopping; 'diverges' read as "
+                    f"most runs losing the policy they reached; the others lose it too: {others}", NB[5] + ", section 2")
     table = [r for r in table1_rows(records) if r["variant"] == "learning_D"]
+    if not table:
+        return None
     runs = [x["result"]["iterations"] for x in records if x["setting"]["variant"] == "learning_D" and x["result"]["success"]]
     median = float(np.median(runs)) if runs else float("nan")
     fast = bool(runs) and median <= 10
@@ -118,7 +147,7 @@ def instability_claim(constant, learning) -> dict:
                 f"{number_text(p, 2)}", NB[2] + ", figures 2 and 4")
 
 
-def residual_claim(records, d: float = 25.0) -> dict:
+def residual_claim(records, d: float = 25.0, readings=()) -> dict:
     """'The Bellman residual is around 1e-6': the median residual of constant D at the largest size."""
     largest = max(r["setting"]["n_trajectories"] for r in records)
     sel = [r["result"] for r in records if r["setting"] == {"d": d, "n_trajectories": largest}]
@@ -130,7 +159,17 @@ def residual_claim(records, d: float = 25.0) -> dict:
                 f"median {number_text(float(np.median(br)))} {interval_text(low, high)}",
                 "holds" if near else "does not hold",
                 f"d = {d:g}, {largest} trajectories, eq. 11 on independent pairs; 'around' read as within a factor "
-                f"10; Q = 0 scores {number_text(zero)}", NB[2] + ", figure 3")
+                f"10; Q = 0 scores {number_text(zero)}" + _training_reading(readings), NB[2] + ", figure 3")
+
+
+def _training_reading(readings) -> str:
+    """Notebook 05's residual on the training tuples (constant D), when its records are present."""
+    sel = [r for r in readings if r["setting"]["variant"] == "constant_D"]
+    if not sel:
+        return ""
+    final = [r["result"]["training"][-1] for r in sel]
+    return (f"; on the training tuples (sample Bellman operator, {sel[0]['setting']['n_trajectories']} trajectories, "
+            f"{NB[5]}) the median is {number_text(float(np.median(final)))} {interval_text(*median_interval(final))}")
 
 
 def table2_claims(records) -> list[dict]:
@@ -226,9 +265,10 @@ def ledger(results_dir=None) -> list[dict]:
     t1, mc_c, mc_l, t2 = load("table1"), load("mountain_car_constant_D"), load("mountain_car_learning_D"), load("table2")
     rows = []
     if t1:
-        rows += table1_claims(t1) + [online_claim(t1), learning_converges_claim(t1)]
+        sweep = [r for r in load("sensitivity_table1_d") if "penalty" not in r["setting"]]
+        rows += table1_claims(t1, sweep) + [online_claim(t1), learning_converges_claim(t1, load("sensitivity_convergence"))]
     if mc_c:
-        rows += [figure1_claim(mc_c), residual_claim(mc_c)]
+        rows += [figure1_claim(mc_c), residual_claim(mc_c, readings=load("sensitivity_bellman"))]
     if mc_c and mc_l:
         rows.append(instability_claim(mc_c, mc_l))
     if t2:
@@ -239,4 +279,4 @@ def ledger(results_dir=None) -> list[dict]:
     heur = [load("d_heuristic_pendulum"), load("d_heuristic_mountain_car") + load("d_heuristic_mountain_car_learning")]
     if all(heur) and mc_c:
         rows.append(heuristic_claim(heur[0], heur[1], mc_c))
-    return rows
+    return [r for r in rows if r is not None]  # a claim whose records are incomplete is left out

@@ -107,6 +107,20 @@ def bellman_residual(env, q, states, actions, gamma: float, n_samples: int = 1, 
     return float(np.mean((q_sa - hq) ** 2))
 
 
+def sample_bellman_residual(q, transitions, gamma: float) -> float:
+    """Eq. (11) on the training tuples, with the sample Bellman operator.
+
+    ``mean((Q(s, a) - r - gamma max_a' Q(s', a'))^2)`` over the transitions
+    (``r`` alone after a terminal step): the residual Fitted-Q itself sees,
+    one drawn s' per pair instead of the expectation, so that it includes
+    the variance of the dynamics.  Q = 0 scores ``mean(r^2)``.
+    """
+    T = transitions
+    q_sa = np.asarray(q(T.states))[np.arange(len(T)), T.actions]
+    backup = T.rewards + gamma * np.where(T.terminal, 0.0, np.asarray(q(T.next_states)).max(axis=1))
+    return float(np.mean((q_sa - backup) ** 2))
+
+
 def random_policy(n_actions: int, rng=None):
     """The uniform random policy over ``n_actions`` actions."""
     rng = as_generator(rng)

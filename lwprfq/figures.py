@@ -12,8 +12,11 @@ from pathlib import Path
 from .claims import ledger
 from .comparison import readme_lines, write_comparisons
 from .experiments.records import load_records
+from .gym_report import acrobot_rows, mountain_car_versions_rows
 from .report import (FIGURES, csv_text, heuristic_rows, markdown, mountain_car_rows, plot_heuristic, plot_mountain_car,
                      table1_rows, table2_rows, use_style)
+from .sweeps import (best_d, bellman_rows, convergence_rows, plot_bellman, plot_convergence, plot_table1_by_d,
+                     table1_by_d, table2_sensitivity_rows)
 
 
 def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
@@ -64,6 +67,12 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
     claims = ledger(results_dir)
     if claims:
         save_table("claims", claims)
+    _write_sensitivity(results_dir, save_table, save_figure)
+    acro, versions = load_records("acrobot", results_dir), load_records("mountain_car_versions", results_dir)
+    if acro:
+        save_table("acrobot", acrobot_rows(acro))
+    if versions:
+        save_table("mountain_car_versions", mountain_car_versions_rows(versions))
     for name, (experiment, parameter, criterion, title) in FIGURES.items():
         records = load_records(experiment, results_dir)
         if not records:
@@ -102,6 +111,7 @@ def readme_block(results_dir=None) -> str:
                   markdown(table2_rows(t2), ["n_noise", "average_length", "average_length_sd", "average_length_95ci", "runs", "paper",
                                              "rfs_per_action"], digits=4), ""]
     parts += readme_lines(results_dir)
+    parts += _sensitivity_lines(results_dir) + _beyond_lines(results_dir)
     figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in FIGURES.items()
             if load_records(FIGURES[name][0], results_dir)]
     if load_records("d_heuristic_pendulum", results_dir):
@@ -125,3 +135,72 @@ def update_readme(path="README.md", results_dir=None) -> bool:
     _, tail = rest.split(README_END, 1)
     path.write_text(head + README_START + "\n" + readme_block(results_dir) + README_END + tail)
     return True
+
+
+def _sensitivity_lines(results_dir) -> list[str]:
+    """README lines for notebook 05: Table I's best d, the 200-iteration curves, Table II against d."""
+    load = lambda name: load_records(name, results_dir)  # noqa: E731
+    parts = []
+    sweep, t1 = [r for r in load("sensitivity_table1_d") if "penalty" not in r["setting"]], load("table1")
+    if sweep and t1:
+        parts += ["**Table I against d** (`notebooks/05_sensitivity.ipynb`; successes of 30 over the three sizes; "
+                  "`d_as_paper`: the d at which no size differs from the paper's count, Fisher exact test):", "",
+                  markdown(best_d(table1_by_d(sweep, t1))), ""]
+    curves = load("sensitivity_convergence")
+    if curves:
+        parts += ["**200 iterations without stopping** (Table I's data; runs that reach 3000 steps, and those that "
+                  "lose it by the 200th iteration, with its exact interval):", "",
+                  markdown(convergence_rows(curves), ["variant", "n_trajectories", "runs", "reached_goal",
+                                                      "median_first_iteration", "lost_it_by_the_end", "lost_95ci"]), ""]
+    t2s, t2 = load("sensitivity_table2"), load("table2")
+    if t2s and t2:
+        parts += ["**Table II against d and the data** (4 runs each):", "",
+                  markdown(table2_sensitivity_rows(t2s, t2), ["n_noise", "d", "n_trajectories", "average_length",
+                                                             "average_length_95ci", "rfs_per_action"], digits=4), ""]
+    return parts
+
+
+def _beyond_lines(results_dir) -> list[str]:
+    """README lines for notebook 06: Acrobot-v1, and the two mountain cars."""
+    parts = []
+    acro = load_records("acrobot", results_dir)
+    if acro:
+        parts += ["**Gymnasium's Acrobot-v1** (`notebooks/06_beyond_the_paper.ipynb`; random episodes from its reset; "
+                  "`goals_in_data` per run decides the outcome, `v_min`/`v_max` against the possible [-100, 0]):", "",
+                  markdown(acrobot_rows(acro), ["method", "n_trajectories", "runs", "mean_return", "mean_return_95ci",
+                                                "success_per_run", "goals_in_data", "v_min", "v_max"]), ""]
+    versions = load_records("mountain_car_versions", results_dir)
+    if versions:
+        parts += ["**The paper's mountain car and gymnasium's MountainCar-v0** (constant D, 100 random episodes):", "",
+                  markdown(mountain_car_versions_rows(versions), ["version", "time_limit", "goals_in_data", "success",
+                                                                  "mean_length"]), ""]
+    return parts
+
+
+def _write_sensitivity(results_dir, save_table, save_figure) -> None:
+    """Notebook 05's tables and figures."""
+    import matplotlib.pyplot as plt
+
+    load = lambda name: load_records(name, results_dir)  # noqa: E731
+    t1, sweep = load("table1"), load("sensitivity_table1_d")
+    if t1 and sweep:
+        rows = table1_by_d([r for r in sweep if "penalty" not in r["setting"]], t1)
+        save_table("sensitivity_table1_d", rows)
+        fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharey=True)
+        plot_table1_by_d(rows, axes)
+        save_figure(fig, "sensitivity_table1_d")
+    curves = load("sensitivity_convergence")
+    if curves:
+        save_table("sensitivity_convergence", convergence_rows(curves))
+        fig, ax = plt.subplots(figsize=(8, 4.2))
+        plot_convergence(curves, ax)
+        save_figure(fig, "sensitivity_convergence")
+    readings = load("sensitivity_bellman")
+    if readings:
+        save_table("sensitivity_bellman", bellman_rows(readings))
+        fig, ax = plt.subplots(figsize=(8, 4.2))
+        plot_bellman(readings, ax)
+        save_figure(fig, "sensitivity_bellman")
+    t2s, t2 = load("sensitivity_table2"), load("table2")
+    if t2s and t2:
+        save_table("sensitivity_table2", table2_sensitivity_rows(t2s, t2))

@@ -45,7 +45,7 @@ def test_figures_command_writes_every_available_output(tmp_path):
     out = tmp_path / "figs"
     assert main(["figures", "--results", str(tmp_path / "results"), "--out", str(out)]) == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["figure1.pdf", "figure1.png", "figure3.pdf", "figure3.png",
+    assert names == ["claims.csv", "claims.md", "figure1.pdf", "figure1.png", "figure3.pdf", "figure3.png",
                      "mountain_car_constant_D.csv", "mountain_car_constant_D.md", "table1.csv", "table1.md"]
     assert (out / "table1.csv").read_text().startswith("variant,n_trajectories,successes")
 

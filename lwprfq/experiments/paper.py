@@ -103,7 +103,7 @@ def _balance_run(setting: dict, rng: np.random.Generator, build) -> dict:
     """The Table I protocol with the learner ``build(data)`` returns."""
     env = InvertedPendulum()
     data = random_trajectories(env, setting["n_trajectories"], TABLE1_MAX_STEPS, rng=rng)
-    starts = env.sample_starts(TABLE1_EVAL_STARTS, rng)
+    starts = env.sample_starts(setting.get("eval_starts", TABLE1_EVAL_STARTS), rng)
     eval_seed = int(rng.integers(2**63))
     learner = build(data)
 
@@ -141,8 +141,8 @@ def run_mountain_car(setting: dict, rng: np.random.Generator) -> dict:
         variant, setting.get("d", MC_LEARNING_D), setting.get("penalty", 0.0), MC_MAX_ITERATIONS))
 
 
-def _goal_run(setting: dict, rng: np.random.Generator, build) -> dict:
-    """The mountain-car protocol of figures 1 to 4 with the learner ``build(data)`` returns."""
+def goal_setup(setting: dict, rng: np.random.Generator):
+    """The draws of a mountain-car run, in order: (env, data, evaluation starts, Bellman-residual pairs)."""
     env = MountainCar()
     data = random_trajectories(env, setting["n_trajectories"], MC_TRAIN_STEPS, rng=rng)
     starts = env.sample_starts(MC_EVAL_STARTS, rng)
@@ -150,6 +150,12 @@ def _goal_run(setting: dict, rng: np.random.Generator, build) -> dict:
     other = random_trajectories(env, MC_BR_TRAJECTORIES, MC_TRAIN_STEPS, rng=rng)
     br_states = other.states[rng.choice(len(other), MC_BR_PAIRS, replace=len(other) < MC_BR_PAIRS)]
     br_actions = rng.integers(0, env.n_actions, MC_BR_PAIRS)
+    return env, data, starts, (br_states, br_actions)
+
+
+def _goal_run(setting: dict, rng: np.random.Generator, build) -> dict:
+    """The mountain-car protocol of figures 1 to 4 with the learner ``build(data)`` returns."""
+    env, data, starts, (br_states, br_actions) = goal_setup(setting, rng)
     learner = build(data)
     learner.fit(data)
     res = steps_to_goal(env, learner.greedy_action, starts, MC_EVAL_STEPS)
@@ -196,7 +202,7 @@ def run_table2(setting: dict, rng: np.random.Generator) -> dict:
 def _noise_run(setting: dict, rng: np.random.Generator, build):
     """The Table II protocol with the learner ``build(data)`` returns: (result, fitted learner)."""
     env = pendulum_with_noise(setting["n_noise"])
-    data = random_trajectories(env, TABLE2_TRAJECTORIES, TABLE1_MAX_STEPS, rng=rng)
+    data = random_trajectories(env, setting.get("n_trajectories", TABLE2_TRAJECTORIES), TABLE1_MAX_STEPS, rng=rng)
     starts = env.sample_starts(TABLE2_EVAL_STARTS, rng)
     learner = build(data).fit(data)
     res = average_length(env, learner.greedy_action, starts, TABLE1_MAX_STEPS, rng=rng)
