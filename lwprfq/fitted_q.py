@@ -87,8 +87,9 @@ class _QBase:
         out = np.zeros((Sn.shape[0], self.n_actions_))
         for a, model in enumerate(self.models_):
             if model is not None:
-                try:
-                    out[:, a] = model.predict(Sn)
+                try:  # Sn is checked: an LWPR model (whose predict is not overridden) skips its own checks
+                    fast = type(model).predict is LWPR.predict
+                    out[:, a] = model._predict_checked(Sn) if fast else model.predict(Sn)
                 except NotFittedError:  # an on-line model that has seen nothing is Q = 0
                     pass
         return out

@@ -595,6 +595,16 @@ class LWPR:
         self._require_fitted()
         X = self._check_X(X)
         cutoff = check_number(cutoff, "cutoff", low=0.0, high=1.0, high_open=True)
+        return self._predict_checked(X, return_conf, cutoff)
+
+    def _predict_checked(self, X, return_conf: bool = False, cutoff: float = 0.001):
+        """:meth:`predict` on ``X`` its caller has validated: finite float64, shape (n, n_in_).
+
+        Fitted-Q checks the states once and asks every action's model, in
+        every step of every rollout; the checks would otherwise cost more
+        than the prediction itself.
+        """
+        self._require_fitted()
         checked = self._ensure_checked()
         Xn = X / checked["norm_in"]
         n = X.shape[0]
