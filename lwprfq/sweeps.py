@@ -40,7 +40,8 @@ def _pattern_row(variant, counts) -> dict:
             ps.append(fisher_p(k, runs, PAPER_TABLE1[variant][n], 10))
     row["paper"] = "/".join(str(PAPER_TABLE1[variant][n]) for n in SIZES)
     row["min_fisher_p"] = min(ps) if ps else float("nan")
-    row["as_paper"] = "yes" if ps and min(ps) >= 0.05 else "no"
+    # "-" where a size was not run: agreeing at some sizes is not the paper's pattern
+    row["as_paper"] = "-" if len(ps) < len(SIZES) else "yes" if min(ps) >= 0.05 else "no"
     row["successes"] = sum(counts[n][0] for n in counts)
     return row
 
@@ -58,9 +59,10 @@ def table1_by_d(sweep, table1) -> list[dict]:
 
 
 def table1_by_penalty(sweep, table1) -> list[dict]:
-    """Learning D per penalty P (P = 1e-4 at d = 5 is Table I itself)."""
-    base = _successes([r for r in table1 if r["setting"]["variant"] == "learning_D"],
-                      lambda s: (paper.TABLE1_D, paper.TABLE1_PENALTY))
+    """Learning D per penalty P at the sizes swept (P = 1e-4 at d = 5 is Table I itself)."""
+    sizes = {r["setting"]["n_trajectories"] for r in sweep if "penalty" in r["setting"]}
+    base = _successes([r for r in table1 if r["setting"]["variant"] == "learning_D"
+                       and r["setting"]["n_trajectories"] in sizes], lambda s: (paper.TABLE1_D, paper.TABLE1_PENALTY))
     swept = _successes([r for r in sweep if "penalty" in r["setting"]], lambda s: (s["d"], s["penalty"]))
     rows = [{"d": d, "penalty": p, **_pattern_row("learning_D", counts)} for (d, p), counts in {**base, **swept}.items()]
     return sorted(rows, key=lambda r: (r["d"], r["penalty"]))

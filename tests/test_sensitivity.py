@@ -37,7 +37,7 @@ def test_bellman_readings_end_at_figure_3s_record():
 def test_sweeps_are_the_grids_they_say():
     groups = sensitivity.table1_d.groups()
     by_d = [t.setting for t in groups[0].tasks()]
-    assert len(by_d) == (len(sensitivity.D_VALUES) * 3 * 3 + len(sensitivity.PENALTIES) * 3) * paper.TABLE1_RUNS
+    assert len(by_d) == (len(sensitivity.D_VALUES) * 3 * 3 + len(sensitivity.PENALTIES)) * paper.TABLE1_RUNS
     assert all(dict(s).get("d") != paper.TABLE1_D or "penalty" in dict(s) for s in by_d)  # d = 5 is Table I's
     full = sensitivity.table2_sensitivity.groups(**sensitivity.FULL["table2_sensitivity"])[0].tasks()
     assert {dict(t.setting).get("d") for t in full if dict(t.setting)["n_noise"] == 4} == {None, 2.5, 10.0}
@@ -46,7 +46,8 @@ def test_sweeps_are_the_grids_they_say():
 def test_convergence_curve_runs_all_iterations(monkeypatch):
     monkeypatch.setattr(paper, "TABLE1_MAX_ITERATIONS", 8)
     out = sensitivity.run_convergence({"variant": "constant_D", "n_trajectories": 20}, np.random.default_rng(0))
-    assert out["iterations"] == [i for i in sensitivity.CURVE_AT if i <= 8] and len(out["length"]) == 8
+    measured = [i for i in sensitivity.CURVE_AT if i <= 8]
+    assert out["iterations"] == measured and len(out["length"]) == len(measured) and measured[-1] == 8
     assert all(0 < v <= paper.TABLE1_MAX_STEPS for v in out["length"])
 
 

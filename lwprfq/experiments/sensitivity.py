@@ -31,12 +31,13 @@ from . import paper
 from .runner import Group, experiment
 
 D_VALUES = (1.0, 2.5, 10.0, 25.0)  # [issue 10] besides Table I's own d = 5; FULL adds 50
-PENALTIES = (1e-6, 1e-2)  # [issue 10] learning D, besides Table I's 1e-4; CI: at d = 5 only, FULL: at every d
+PENALTIES = (1e-6, 1e-2)  # [issue 10] learning D, besides Table I's 1e-4; CI: at d = 5 and 200 trajectories only
+PENALTY_SIZES = (200,)  # FULL: all three sizes, at every d
 EVAL_STARTS = (1, 10)  # [issue 10] besides Table I's 100
 STARTS_SIZES = (200,)  # CI: the success test at the largest size only; FULL: all three
-#: [choice] the iterations after which the balance length is measured: each of the first ten
+#: [choice] the iterations after which the balance length is measured: densely over the first ten
 #: (Table I's runs succeed by the fifth), then ever more sparsely to the 200th
-CURVE_AT = tuple(range(1, 11)) + (15, 20, 30, 50, 75, 100, 150, 200)
+CURVE_AT = (1, 2, 3, 4, 5, 6, 8, 10, 15, 20, 30, 50, 100, 200)
 CURVE_SIZES = (200,)  # CI: the largest size only; FULL: all three
 BR_EVERY = 10  # [choice]
 BR_SIZE = 100  # [choice] a size of figure 1 where E[n] has settled
@@ -48,7 +49,7 @@ TABLE2_SIZES = (1000,)  # [issue 10] besides Table II's 5000 trajectories
 
 #: the full grids of issue 10, as keyword arguments of each experiment (the notebook prints the call)
 FULL = {"table1_d": {"d_values": D_VALUES + (50.0,), "starts_sizes": paper.TABLE1_SIZES,
-                     "penalty_d": (paper.TABLE1_D,) + D_VALUES + (50.0,)},
+                     "penalty_d": (paper.TABLE1_D,) + D_VALUES + (50.0,), "penalty_sizes": paper.TABLE1_SIZES},
         "convergence": {"sizes": paper.TABLE1_SIZES},
         "table2_sensitivity": {"d_noise": (1, 4)}}
 
@@ -59,11 +60,12 @@ def _table1_seed(setting):
 
 @experiment
 def table1_d(d_values=D_VALUES, penalties=PENALTIES, eval_starts=EVAL_STARTS, sizes=paper.TABLE1_SIZES,
-             starts_sizes=STARTS_SIZES, penalty_d=(paper.TABLE1_D,), variants=paper.TABLE1_VARIANTS):
+             starts_sizes=STARTS_SIZES, penalty_d=(paper.TABLE1_D,), penalty_sizes=PENALTY_SIZES,
+             variants=paper.TABLE1_VARIANTS):
     """Table I at other d (every variant), other P (learning D) and other numbers of evaluation starts."""
     by_d = [{"variant": v, "n_trajectories": n, "d": d} for v in variants for n in sizes for d in d_values]
-    by_p = [{"variant": "learning_D", "n_trajectories": n, "d": d, "penalty": p} for n in sizes for d in penalty_d
-            for p in penalties if "learning_D" in variants]
+    by_p = [{"variant": "learning_D", "n_trajectories": n, "d": d, "penalty": p} for n in penalty_sizes
+            for d in penalty_d for p in penalties if "learning_D" in variants]
     by_starts = [{"variant": v, "n_trajectories": n, "eval_starts": k} for v in variants for n in starts_sizes
                  for k in eval_starts]
     protocol = paper.table1_protocol()
