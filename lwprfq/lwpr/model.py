@@ -171,8 +171,11 @@ class LWPR:
 
     @classmethod
     def _param_names(cls) -> list[str]:
-        sig = inspect.signature(cls.__init__)
-        return [p for p in sig.parameters if p != "self"]
+        names = cls.__dict__.get("_param_names_cache")
+        if names is None:  # inspect.signature costs more than a small prediction: once per class
+            names = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
+            cls._param_names_cache = names
+        return list(names)
 
     def get_params(self, deep: bool = True) -> dict:
         """Constructor parameters, as given."""
@@ -238,8 +241,22 @@ class LWPR:
         """Validate every parameter for the given dimensions.
 
         Returns the arrays the kernels need; raises ``ValueError`` naming
-        the first impossible parameter.  Nothing is modified.
+        the first impossible parameter.  Nothing is modified.  Fitted-Q
+        builds a new model per action and iteration with the same
+        parameters, so the validated arrays (which no kernel writes) are
+        kept per distinct parameter set; each model gets its own work arrays.
         """
+        key = _params_key(self.get_params(), n_in, n_out)
+        checked = _CHECKED.get(key) if key is not None else None
+        if checked is None:
+            checked = self._validate_params(n_in, n_out)
+            if key is not None:
+                if len(_CHECKED) >= 64:
+                    _CHECKED.clear()
+                _CHECKED[key] = checked
+        return {**checked, "scratch": K.new_scratch(n_in), "no_rows": np.zeros((0, n_in))}
+
+    def _validate_params(self, n_in: int, n_out: int) -> dict:
         n = n_in
         par = np.zeros(L.N_PAR)
         par[L.W_GEN] = check_number(self.w_gen, "w_gen", low=0.0, high=1.0, low_open=True, high_open=True)
@@ -270,8 +287,6 @@ class LWPR:
             "norm_in": _positive_vector(self.norm_in, n, "norm_in"),
             "norm_out": _positive_vector(self.norm_out, n_out, "norm_out"),
             "dims": K.dims(n),
-            "scratch": K.new_scratch(n),
-            "no_rows": np.zeros((0, n)),
         }
 
     def _ensure_checked(self) -> dict:
@@ -627,6 +642,35 @@ class LWPR:
 
 
 _PARAM_NAMES = frozenset(LWPR._param_names())
+
+#: validated parameter arrays per distinct parameter set (see LWPR._check_params)
+_CHECKED: dict = {}
+
+
+def _params_key(params: dict, n_in: int, n_out: int):
+    """A hashable, type-exact image of ``params`` (None if a value has none).
+
+    Types are part of the key: ``meta=1.0`` must not reuse the check of
+    ``meta=True``, which it would fail.
+    """
+    items = []
+    for name, value in sorted(params.items()):
+        if isinstance(value, np.ndarray):
+            frozen = ("array", value.dtype.str, value.shape, value.tobytes())
+        elif isinstance(value, (list, tuple)):
+            try:
+                arr = np.asarray(value, dtype=np.float64)
+            except (TypeError, ValueError):
+                return None
+            frozen = (type(value).__name__, arr.shape, arr.tobytes())
+        else:
+            try:
+                hash(value)
+            except TypeError:
+                return None
+            frozen = (type(value).__name__, value)
+        items.append((name, frozen))
+    return (n_in, n_out, tuple(items))
 
 
 def is_plain(model) -> bool:
