@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from .base import Environment
@@ -53,14 +56,37 @@ class InvertedPendulum(Environment):
     def step_batch(self, states, actions, rng):
         states = self.check_states(states)
         u = self.action_values[self.check_actions(actions)] + rng.uniform(-self.NOISE, self.NOISE, states.shape[0])
-        theta, omega = states[:, 0], states[:, 1]
-        h = self.DT
-        f = self.angular_acceleration
-        k1t, k1w = omega, f(theta, omega, u)
-        k2t, k2w = omega + h / 2 * k1w, f(theta + h / 2 * k1t, omega + h / 2 * k1w, u)
-        k3t, k3w = omega + h / 2 * k2w, f(theta + h / 2 * k2t, omega + h / 2 * k2w, u)
-        k4t, k4w = omega + h * k3w, f(theta + h * k3t, omega + h * k3w, u)
-        theta2 = theta + h / 6 * (k1t + 2 * k2t + 2 * k3t + k4t)
-        omega2 = omega + h / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
-        fell = np.abs(theta2) > self.FALL_ANGLE
-        return np.column_stack([theta2, omega2]), np.where(fell, -1.0, 0.0), fell
+        nxt = np.empty((states.shape[0], 2))
+        _rk4(np.ascontiguousarray(states), u, self.DT, self.GRAVITY, self.PENDULUM_MASS, self.LENGTH,
+             1.0 / (self.PENDULUM_MASS + self.CART_MASS), nxt)
+        fell = np.abs(nxt[:, 0]) > self.FALL_ANGLE
+        return nxt, np.where(fell, -1.0, 0.0), fell
+
+
+@numba.njit(cache=True)
+def _acceleration(theta, theta_dot, u, g, m, l, alpha):  # pragma: no cover - compiled
+    """:meth:`InvertedPendulum.angular_acceleration` on numbers, its operations in the same order."""
+    cos = math.cos(theta)
+    num = g * math.sin(theta) - alpha * m * l * (theta_dot * theta_dot) * math.sin(2 * theta) / 2 - alpha * cos * u
+    return num / (4 * l / 3 - alpha * m * l * (cos * cos))
+
+
+@numba.njit(cache=True)
+def _rk4(states, u, h, g, m, l, alpha, out):  # pragma: no cover - compiled
+    """One classical Runge-Kutta step of every row, u held.
+
+    Compiled because a rollout steps a hundred states thousands of times and
+    numpy's per-call cost dominated; the arithmetic is numpy's, operation by
+    operation (no fused multiply-adds), so the results are the same bits.
+    """
+    for i in range(states.shape[0]):
+        theta, omega, ui = states[i, 0], states[i, 1], u[i]
+        k1t, k1w = omega, _acceleration(theta, omega, ui, g, m, l, alpha)
+        k2t = omega + h / 2 * k1w
+        k2w = _acceleration(theta + h / 2 * k1t, omega + h / 2 * k1w, ui, g, m, l, alpha)
+        k3t = omega + h / 2 * k2w
+        k3w = _acceleration(theta + h / 2 * k2t, omega + h / 2 * k2w, ui, g, m, l, alpha)
+        k4t = omega + h * k3w
+        k4w = _acceleration(theta + h * k3t, omega + h * k3w, ui, g, m, l, alpha)
+        out[i, 0] = theta + h / 6 * (k1t + 2 * k2t + 2 * k3t + k4t)
+        out[i, 1] = omega + h / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
