@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from .base import Environment
@@ -44,9 +47,19 @@ class MountainCar(Environment):
     def step_batch(self, states, actions, rng):
         states = self.check_states(states)
         a = self.action_values[self.check_actions(actions)]
-        p, s = states[:, 0], states[:, 1]
-        s2 = np.clip(s + self.FORCE * a - self.GRAVITY * np.cos(3.0 * p), -self.MAX_SPEED, self.MAX_SPEED)
-        p2 = np.clip(p + s2, self.MIN_POSITION, self.MAX_POSITION)
-        s2 = np.where(p2 <= self.MIN_POSITION, 0.0, s2)
-        goal = p2 >= self.GOAL_POSITION
-        return np.column_stack([p2, s2]), goal.astype(np.float64), goal
+        nxt = np.empty((states.shape[0], 2))
+        _step(np.ascontiguousarray(states), a, self.FORCE, self.GRAVITY, self.MAX_SPEED, self.MIN_POSITION,
+              self.MAX_POSITION, nxt)
+        goal = nxt[:, 0] >= self.GOAL_POSITION
+        return nxt, goal.astype(np.float64), goal
+
+
+@numba.njit(cache=True)
+def _step(states, a, force, gravity, max_speed, min_position, max_position, out):  # pragma: no cover - compiled
+    """The dynamics of every row, numpy's operations in the same order (the same bits, less call overhead)."""
+    for i in range(states.shape[0]):
+        p, s = states[i, 0], states[i, 1]
+        s2 = min(max(s + force * a[i] - gravity * math.cos(3.0 * p), -max_speed), max_speed)
+        p2 = min(max(p + s2, min_position), max_position)
+        out[i, 0] = p2
+        out[i, 1] = 0.0 if p2 <= min_position else s2
