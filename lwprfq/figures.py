@@ -189,18 +189,14 @@ def _write_sensitivity(results_dir, save_table, save_figure) -> None:
         fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharey=True)
         plot_table1_by_d(rows, axes)
         save_figure(fig, "sensitivity_table1_d")
-    curves = load("sensitivity_convergence")
-    if curves:
-        save_table("sensitivity_convergence", convergence_rows(curves))
-        fig, ax = plt.subplots(figsize=(8, 4.2))
-        plot_convergence(curves, ax)
-        save_figure(fig, "sensitivity_convergence")
-    readings = load("sensitivity_bellman")
-    if readings:
-        save_table("sensitivity_bellman", bellman_rows(readings))
-        fig, ax = plt.subplots(figsize=(8, 4.2))
-        plot_bellman(readings, ax)
-        save_figure(fig, "sensitivity_bellman")
+    for name, rows_of, plot in (("sensitivity_convergence", convergence_rows, plot_convergence),
+                                ("sensitivity_bellman", bellman_rows, plot_bellman)):
+        records = load(name)
+        if records:
+            save_table(name, rows_of(records))
+            fig, ax = plt.subplots(figsize=(8, 4.2))
+            plot(records, ax)
+            save_figure(fig, name)
     t2s, t2 = load("sensitivity_table2"), load("table2")
     if t2s and t2:
         save_table("sensitivity_table2", table2_sensitivity_rows(t2s, t2))
