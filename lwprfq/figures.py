@@ -173,7 +173,7 @@ def _beyond_lines(results_dir) -> list[str]:
     if versions:
         parts += ["**The paper's mountain car and gymnasium's MountainCar-v0** (constant D, 100 random episodes):", "",
                   markdown(mountain_car_versions_rows(versions), ["version", "time_limit", "goals_in_data", "success",
-                                                                  "mean_length"]), ""]
+                                                                  "success_95ci", "mean_length"]), ""]
     return parts
 
 

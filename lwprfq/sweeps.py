@@ -30,12 +30,13 @@ def _successes(records, key) -> dict:
 
 
 def _pattern_row(variant, counts) -> dict:
-    """Successes at each size, and whether every size agrees with the paper's count (Fisher, 0.05)."""
+    """Successes at each size (with the exact interval of the success probability), and whether every size
+    agrees with the paper's count (Fisher, 0.05)."""
     row = {"variant": variant}
     ps = []
     for n in SIZES:
         k, runs = counts.get(n, (0, 0))
-        row[f"{n}"] = f"{k}/{runs}" if runs else "-"
+        row[f"{n}"] = f"{k}/{runs} {interval_text(*proportion_interval(k, runs), 2)}" if runs else "-"
         if runs:
             ps.append(fisher_p(k, runs, PAPER_TABLE1[variant][n], 10))
     row["paper"] = "/".join(str(PAPER_TABLE1[variant][n]) for n in SIZES)
