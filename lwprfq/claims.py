@@ -15,6 +15,7 @@ import numpy as np
 from scipy import stats as sps
 
 from .comparison import _pooled, relevance_rows
+from .experiments.paper import TABLE1_MAX_STEPS
 from .experiments.records import load_records
 from .report import PAPER_TABLE1, heuristic_rows, mountain_car_rows, table1_rows, table2_rows
 from .stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
@@ -114,7 +115,7 @@ def learning_converges_claim(records, curves=()) -> dict:
                 f"{interval_text(*median_interval(runs), 2)}, in {won} of {sum(r['runs'] for r in table)} runs",
                 "holds in part" if fast else "does not hold",
                 "the fast convergence is measured; the divergence after it is not: Table I stops at the first "
-                "success (the 200-iteration curves of issue 10's sensitivity study are not yet run)", NB[1])
+                f"success (the 200-iteration curves of {NB[5]} are not among these records)", NB[1])
 
 
 def figure1_claim(records, d: float = 25.0) -> dict:
@@ -179,7 +180,7 @@ def table2_claims(records) -> list[dict]:
         if r["paper"] is None:
             continue
         low, high = mean_interval([x["result"]["average_length"] for x in records
-                                   if x["setting"]["n_noise"] == r["n_noise"]], bounds=(0, 3000))
+                                   if x["setting"]["n_noise"] == r["n_noise"]], bounds=(0, TABLE1_MAX_STEPS))
         verdict = "does not hold" if high < r["paper"] else "holds"
         where = "above" if low > r["paper"] else "below" if high < r["paper"] else "around"
         rows.append(_row(f"Table II, {r['n_noise']} noise problems: the pendulum is solved", "V.D, Table II",
@@ -222,7 +223,8 @@ def competitive_claim(t1, t1b, t2, t2b) -> dict:
                 ok = sum(ours) / len(ours) >= sum(theirs) / len(theirs) or p >= ALPHA
                 checks.append(ok)
                 if not ok:
-                    worse.append(f"Table I at {size} against {method} ({sum(ours)} against {sum(theirs)} of 10)")
+                    worse.append(f"Table I at {size} against {method} ({sum(ours)} of {len(ours)} against "
+                                 f"{sum(theirs)} of {len(theirs)})")
     lengths = {}
     for r in t2 + t2b:
         lengths.setdefault((r["setting"].get("method", "constant_D"), r["setting"]["n_noise"]), []).append(

@@ -99,12 +99,17 @@ def run_table1(setting: dict, rng: np.random.Generator) -> dict:
         setting["variant"], setting.get("d", TABLE1_D), setting.get("penalty", TABLE1_PENALTY), TABLE1_MAX_ITERATIONS))
 
 
-def _balance_run(setting: dict, rng: np.random.Generator, build) -> dict:
-    """The Table I protocol with the learner ``build(data)`` returns."""
+def balance_setup(setting: dict, rng: np.random.Generator):
+    """The draws of a Table I run, in order: (env, data, evaluation starts, evaluation seed)."""
     env = InvertedPendulum()
     data = random_trajectories(env, setting["n_trajectories"], TABLE1_MAX_STEPS, rng=rng)
     starts = env.sample_starts(setting.get("eval_starts", TABLE1_EVAL_STARTS), rng)
-    eval_seed = int(rng.integers(2**63))
+    return env, data, starts, int(rng.integers(2**63))
+
+
+def _balance_run(setting: dict, rng: np.random.Generator, build) -> dict:
+    """The Table I protocol with the learner ``build(data)`` returns."""
+    env, data, starts, eval_seed = balance_setup(setting, rng)
     learner = build(data)
 
     def check(iteration, q):

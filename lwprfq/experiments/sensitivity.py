@@ -17,9 +17,9 @@ paired run by run:
 - ``table2_sensitivity``: Table II with one and four noise problems against
   d and the number of trajectories (why one noise problem does worst).
 
-The defaults are the settings that fit the CI budget; the ``FULL_*``
-constants hold the full grids of the issue, and the notebook prints the
-call that runs them.
+The defaults are the settings that fit the CI budget; :data:`FULL` holds
+the keyword arguments of the full grids of the issue, and the notebook
+prints the calls that run them.
 """
 
 from __future__ import annotations
@@ -77,10 +77,7 @@ def table1_d(d_values=D_VALUES, penalties=PENALTIES, eval_starts=EVAL_STARTS, si
 
 def run_convergence(setting: dict, rng: np.random.Generator) -> dict:
     """Table I's run without its stopping rule: the mean balance length along the iterations."""
-    env = paper.InvertedPendulum()
-    data = paper.random_trajectories(env, setting["n_trajectories"], paper.TABLE1_MAX_STEPS, rng=rng)
-    starts = env.sample_starts(paper.TABLE1_EVAL_STARTS, rng)
-    eval_seed = int(rng.integers(2**63))
+    env, data, starts, eval_seed = paper.balance_setup(setting, rng)
     learner = paper.make_learner(setting["variant"], paper.TABLE1_D, paper.TABLE1_PENALTY, paper.TABLE1_MAX_ITERATIONS)
 
     def measure(iteration, q):
