@@ -24,6 +24,26 @@ def test_packed_forest_predicts_exactly_what_scikit_learn_predicts(n, n_in, kind
     np.testing.assert_array_equal(forest.predict(X_test), reference.predict(X_test))
 
 
+def test_packed_forest_decides_inputs_at_the_thresholds_as_scikit_learn_does():
+    # the packed thresholds are float32: inputs next to a float64 threshold
+    # must still fall on scikit-learn's side of it
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(300, 2))
+    y = X[:, 0] - X[:, 1] ** 2
+    forest = ExtraTrees(n_estimators=5, random_state=1)(2).fit(X, y)
+    seed = int(np.random.default_rng(1).integers(2**31 - 1))
+    reference = ExtraTreesRegressor(5, min_samples_split=2, max_features=None, random_state=seed).fit(X, y)
+    tree = reference.estimators_[0].tree_
+    split = tree.feature >= 0
+    t32 = tree.threshold[split].astype(np.float32)
+    near = np.concatenate([np.nextafter(t32, -np.inf), t32, np.nextafter(t32, np.inf)])
+    for feature in (0, 1):  # each near-threshold value on either input, the other from a training point
+        pts = np.repeat(X[:1], near.size, axis=0).astype(np.float32)
+        pts[:, feature] = near
+        np.testing.assert_array_equal(forest.predict(pts), reference.predict(pts))
+    assert forest.nodes_.dtype.itemsize == 8
+
+
 def test_extra_trees_factory_is_reproducible_and_draws_a_new_seed_per_model():
     rng = np.random.default_rng(0)
     X, y = rng.normal(size=(200, 2)), rng.normal(size=200)

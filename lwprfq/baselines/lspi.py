@@ -88,11 +88,9 @@ class GaussianRBF:
             out[:, 1:] = np.exp(-0.5 * _scaled_sq_distances(S, self.centres, self.sigma))
             return out
         # the grid's Gaussians factorise: outer products of per-dimension factors, first axis slowest
-        prod = np.ones((S.shape[0], 1))
-        for j, axis in enumerate(self.axes):
-            factor = np.exp(-0.5 * ((S[:, j:j + 1] - axis[None, :]) / self.sigma[j]) ** 2)
-            prod = (prod[:, :, None] * factor[:, None, :]).reshape(S.shape[0], -1)
-        out[:, 1:] = prod
+        factors = np.hstack([np.exp(-0.5 * ((S[:, j:j + 1] - axis[None, :]) / self.sigma[j]) ** 2)
+                             for j, axis in enumerate(self.axes)])
+        _grid_products(factors, np.array([len(a) for a in self.axes], dtype=np.int64), out)
         return out
 
     def __repr__(self) -> str:
@@ -244,6 +242,34 @@ def _scaled_sq_distances(S, centres, sigma):
                 acc += z * z
             out[r, c] = acc
     return out
+
+
+@njit(cache=True, nogil=True)
+def _grid_products(factors, lengths, out):
+    """``out[r, 1:]``: the products of one factor per dimension, the last dimension varying fastest.
+
+    The product is built one dimension at a time, ``((1 * f_0) * f_1) * ...``,
+    the order of the outer products it replaces; no (n, n_basis)
+    intermediates are written.
+    """
+    n = factors.shape[0]
+    size = out.shape[1] - 1
+    prod = np.empty(size)
+    grown = np.empty(size)
+    for r in range(n):
+        prod[0] = 1.0
+        have = 1
+        col = 0
+        for j in range(lengths.shape[0]):
+            length = lengths[j]
+            for c in range(have):
+                for i in range(length):
+                    grown[c * length + i] = prod[c] * factors[r, col + i]
+            have *= length
+            col += length
+            prod, grown = grown, prod
+        for c in range(size):
+            out[r, 1 + c] = prod[c]
 
 
 def _solve(A, b):

@@ -90,7 +90,7 @@ class PackedForest:
         if X.shape[1] != self.n_in or X.shape[0] != y.shape[0]:
             raise ValueError(f"X must have shape (n, {self.n_in}) and y (n,), got {X.shape} and {y.shape}")
         fitted = clone(self.estimator).fit(X, y)
-        self.roots_, self.depths_, self.nodes_, self.values_ = _pack(fitted.estimators_)
+        self.roots_, self.nodes_, self.values_, self.shift_ = _pack(fitted.estimators_, self.n_in)
         self.n_nodes_ = self.nodes_.shape[0]
         return self
 
@@ -102,38 +102,47 @@ class PackedForest:
             raise ValueError(f"X must have {self.n_in} columns, got {X.shape[1]}")
         # scikit-learn compares float32 inputs with float64 thresholds
         X32 = np.ascontiguousarray(X, dtype=np.float32)
-        return _predict(X32, self.roots_, self.depths_, self.nodes_, self.values_)
+        return _predict(X32, self.roots_, self.nodes_, self.values_, self.shift_)
 
 
-def _pack(trees):
+def _node_dtype(n_nodes: int, n_in: int):
+    """A node in 8 bytes when its child and feature fit in 32 bits, else 16."""
+    shift = max(1, int(n_in - 1).bit_length())
+    fits = (n_nodes << shift) < 2**31
+    return np.dtype([("threshold", np.float32), ("link", np.int32 if fits else np.int64)]), shift
+
+
+def _pack(trees, n_in: int):
     """All trees in one array of nodes laid out for a branch-free descent.
 
-    Row ``k`` is (threshold, first child, feature) and ``values[k]`` the
-    node's output; a node's two children are adjacent, so a step is
+    ``nodes[k]`` is (threshold, link): ``link >> shift`` is the first child
+    and ``link & (2**shift - 1)`` the feature; ``values[k]`` is the node's
+    output.  A node's two children are adjacent, so a step is
     ``node = child + (x[feature] > threshold)``.  A leaf is its own child
-    with an infinite threshold: a descent that has arrived stays put, and
-    every sample can take the tree's full depth in lock-step.
+    with an infinite threshold, so a descent that has arrived stays put.
+
+    The thresholds are scikit-learn's float64 ones rounded down to float32:
+    for a float32 input x and a float64 threshold t, ``x > t`` holds exactly
+    when x exceeds the largest float32 not above t, so the descent is
+    unchanged and a node takes 8 bytes instead of 24 (the forest's memory
+    traffic is what a prediction costs).
     """
-    roots, depths, blocks, values = [], [], [], []
-    offset = 0
-    for est in trees:
-        t = est.tree_
-        block, value = _relayout(t.children_left, t.children_right, t.feature, t.threshold, t.value[:, 0, 0], offset)
-        roots.append(offset)
-        depths.append(t.max_depth)
-        blocks.append(block)
-        values.append(value)
-        offset += t.node_count
-    return (np.array(roots, dtype=np.int64), np.array(depths, dtype=np.int64), np.concatenate(blocks),
-            np.concatenate(values))
+    trees = [est.tree_ for est in trees]
+    sizes = np.array([t.node_count for t in trees], dtype=np.int64)
+    roots = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    dtype, shift = _node_dtype(int(sizes.sum()), n_in)
+    nodes = np.empty(int(sizes.sum()), dtype=dtype)
+    values = np.empty(int(sizes.sum()))
+    for t, offset, size in zip(trees, roots, sizes):
+        _relayout(t.children_left, t.children_right, t.feature, t.threshold, t.value[:, 0, 0], offset, shift,
+                  nodes[offset:offset + size], values[offset:offset + size])
+    return roots, nodes, values, shift
 
 
 @numba.njit(cache=True)
-def _relayout(left, right, feature, threshold, value, offset):  # pragma: no cover - compiled
-    """Breadth-first renumbering of one tree, children in adjacent slots."""
+def _relayout(left, right, feature, threshold, value, offset, shift, nodes, out_value):  # pragma: no cover - compiled
+    """Breadth-first renumbering of one tree into ``nodes``, children in adjacent slots."""
     n = left.shape[0]
-    block = np.empty((n, 3))
-    out_value = np.empty(n)
     queue = np.empty(n, dtype=np.int64)  # queue[new id] = old id
     queue[0] = 0
     free = 1
@@ -141,38 +150,58 @@ def _relayout(left, right, feature, threshold, value, offset):  # pragma: no cov
         old = queue[new]
         out_value[new] = value[old]
         if left[old] < 0:
-            block[new, 0] = np.inf
-            block[new, 1] = new + offset
-            block[new, 2] = 0
+            nodes[new].threshold = np.inf
+            nodes[new].link = (new + offset) << shift
         else:
-            block[new, 0] = threshold[old]
-            block[new, 1] = free + offset
-            block[new, 2] = feature[old]
+            t32 = np.float32(threshold[old])
+            if t32 > threshold[old]:  # rounded up: take the float32 below
+                t32 = np.nextafter(t32, np.float32(-np.inf))
+            nodes[new].threshold = t32
+            nodes[new].link = ((free + offset) << shift) | feature[old]
             queue[free] = left[old]
             queue[free + 1] = right[old]
             free += 2
-    return block, out_value
+
+
+COMPACT_EVERY = 2  # levels between removals of the descents that reached a leaf
 
 
 @numba.njit(cache=True, nogil=True)
-def _predict(X, roots, depths, nodes, values):  # pragma: no cover - compiled
+def _predict(X, roots, nodes, values, shift):  # pragma: no cover - compiled
     """The mean of the trees' leaf values, summed tree by tree as scikit-learn does.
 
-    Trees are the outer loop, so that one tree stays in cache while all
-    samples descend it level by level; the descents are independent and
-    branch-free, which lets the processor overlap their memory reads.
+    Trees are the outer loop, so that one tree stays in cache while the
+    samples descend it; the descents are independent and branch-free, which
+    lets the processor overlap their memory reads.  Every COMPACT_EVERY
+    levels the descents that reached a leaf leave the batch: a fully grown
+    tree is about twice as deep as its average leaf.
     """
     n = X.shape[0]
+    mask = (1 << shift) - 1
     out = np.zeros(n)
     at = np.empty(n, dtype=np.int64)
+    row = np.empty(n, dtype=np.int64)
     for r in range(roots.shape[0]):
-        at[:] = roots[r]
-        for _ in range(depths[r]):
-            for i in range(n):
-                k = at[i]
-                at[i] = int(nodes[k, 1]) + (X[i, int(nodes[k, 2])] > nodes[k, 0])
         for i in range(n):
-            out[i] += values[at[i]]
+            at[i] = roots[r]
+            row[i] = i
+        m = n
+        while m > 0:
+            for _ in range(COMPACT_EVERY):
+                for j in range(m):
+                    node = nodes[at[j]]
+                    link = node.link
+                    at[j] = (link >> shift) + (X[row[j], link & mask] > node.threshold)
+            kept = 0
+            for j in range(m):
+                k = at[j]
+                if nodes[k].threshold == np.inf:
+                    out[row[j]] += values[k]
+                else:
+                    at[kept] = k
+                    row[kept] = row[j]
+                    kept += 1
+            m = kept
     for i in range(n):
         out[i] /= roots.shape[0]
     return out
