@@ -23,6 +23,8 @@ the kernels then read and write only the diagonal.
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 
 # mat: per-RF N x N matrices
@@ -92,7 +94,7 @@ class RFStore:
 
     def arrays(self) -> tuple:
         """The arrays in the order the kernels take them."""
-        return tuple(getattr(self, f) for f in self.FIELDS)
+        return _ARRAYS(self)
 
     def reserve(self, n_free: int) -> None:
         """Make room for at least ``n_free`` more receptive fields."""
@@ -133,3 +135,7 @@ class RFStore:
             np.array_equal(getattr(self, f)[:k], getattr(other, f)[:k])
             for f in self.FIELDS[:-1]
         )
+
+
+# one C-level call instead of a generator: update() from Python pays this every sample
+_ARRAYS = operator.attrgetter(*RFStore.FIELDS)

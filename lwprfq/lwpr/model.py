@@ -468,8 +468,11 @@ class LWPR:
 
     def _update_single(self, x: np.ndarray, y: float, checked: dict) -> float:
         store = self.stores_[0]
-        args = (checked["norm_in"], checked["norm_out"][0])
-        tail = (checked["par"], checked["init"], *checked["scratch"], checked["no_rows"])
+        single = checked.get("single")
+        if single is None:  # the kernel's fixed arguments, built once per checked parameter set
+            single = checked["single"] = ((checked["norm_in"], checked["norm_out"][0]),
+                                          (checked["par"], checked["init"], *checked["scratch"], checked["no_rows"]))
+        args, tail = single
         dims = checked["dims"]
         status, yp = K.update_single(dims, x, y, *args, *store.arrays(), *tail)
         if status == 2:
