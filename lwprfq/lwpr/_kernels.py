@@ -808,31 +808,63 @@ def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, cent
         _predict_mean(dims, X, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, par, out)
 
 
+@inline
+def active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w):
+    """The fields activated above ``cutoff`` at x, in order, and their weights; returns how many."""
+    if diag_only:
+        field_distances(n_in, x, centre_t, diag_t, qs)
+    m = 0
+    for t in range(qs.shape[0]):
+        q = qs[t] if diag_only else full_distance(n_in, x, t, centre, metric)
+        if q >= q_cut:
+            continue
+        w = activation(q, kernel)[0]
+        if w <= cutoff:
+            continue
+        act[m] = t
+        act_w[m] = w
+        m += 1
+    return m
+
+
+@inline
+def local_prediction(n_in, x, t, beta0, slope, mean):
+    """Field t's affine prediction at x (see :func:`local_slopes`)."""
+    yk = beta0[t]
+    for i in range(n_in):
+        yk += slope[t, i] * (x[i] - mean[t, i])
+    return yk
+
+
+@inline
+def weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean):
+    """Sum of the active fields' weights, and of their weighted predictions."""
+    sum_w = 0.0
+    sum_wy = 0.0
+    for e in range(m):
+        sum_w += act_w[e]
+        sum_wy += act_w[e] * local_prediction(n_in, x, act[e], beta0, slope, mean)
+    return sum_w, sum_wy
+
+
+@inline
+def scan_setup(par, cutoff, n_fields):
+    """What :func:`active_fields` takes besides the query: the kernel's terms and work arrays."""
+    kernel = int(par[KERNEL])
+    qs = np.empty(n_fields)
+    act = np.empty(n_fields, dtype=np.int64)
+    act_w = np.empty(n_fields)
+    return par[DIAG_ONLY] != 0.0, kernel, q_limit(cutoff, kernel), qs, act, act_w
+
+
 @jit
 def _predict_mean(dims, X, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, par, out):
     n_in = len(dims)
-    diag_only = par[DIAG_ONLY] != 0.0
-    kernel = int(par[KERNEL])
-    q_cut = q_limit(cutoff, kernel)
-    qs = np.empty(beta0.shape[0])
+    diag_only, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, beta0.shape[0])
     for row in range(X.shape[0]):
         x = X[row]
-        if diag_only:
-            field_distances(n_in, x, centre_t, diag_t, qs)
-        sum_w = 0.0
-        sum_wy = 0.0
-        for t in range(qs.shape[0]):
-            q = qs[t] if diag_only else full_distance(n_in, x, t, centre, metric)
-            if q >= q_cut:
-                continue
-            w = activation(q, kernel)[0]
-            if w <= cutoff:
-                continue
-            yk = beta0[t]
-            for i in range(n_in):
-                yk += slope[t, i] * (x[i] - mean[t, i])
-            sum_w += w
-            sum_wy += w * yk
+        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w)
+        sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
         out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0
 
 
@@ -840,33 +872,25 @@ def _predict_mean(dims, X, cutoff, centre, metric, mean, slope, beta0, centre_t,
 def _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
                        pvec, proj, scal, nreg, par, out, conf):
     n_in = len(dims)
-    diag_only = par[DIAG_ONLY] != 0.0
-    kernel = int(par[KERNEL])
-    q_cut = q_limit(cutoff, kernel)
-    qs = np.empty(keep.shape[0])
+    diag_only, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, keep.shape[0])
     dx = np.empty(n_in)
     s = np.empty(n_in)
     xu = np.empty(n_in)
     for row in range(X.shape[0]):
         x = X[row]
-        if diag_only:
-            field_distances(n_in, x, centre_t, diag_t, qs)
-        sum_w = 0.0
-        sum_wy = 0.0
+        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w)
+        sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
+        if sum_w == 0.0:
+            out[row] = 0.0
+            conf[row] = 1e20
+            continue
+        out[row] = sum_wy / sum_w
         sum_wyy = 0.0
         sum_conf = 0.0
-        for t in range(qs.shape[0]):
-            q = qs[t] if diag_only else full_distance(n_in, x, t, centre, metric)
-            if q >= q_cut:
-                continue
-            w = activation(q, kernel)[0]
-            if w <= cutoff:
-                continue
-            yk = beta0[t]
-            for i in range(n_in):
-                yk += slope[t, i] * (x[i] - mean[t, i])
-            sum_w += w
-            sum_wy += w * yk
+        for e in range(m):
+            t = act[e]
+            w = act_w[e]
+            yk = local_prediction(n_in, x, t, beta0, slope, mean)
             k = keep[t]
             nu = n_used(k, nreg, proj, n_in)
             for i in range(n_in):
@@ -878,13 +902,8 @@ def _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0
             var = proj[k, SUM_ECV2, nu - 1] / (proj[k, SUM_W, nu - 1] - scal[k, SSP])
             sum_conf += w * var * (1.0 + w * ss)
             sum_wyy += w * yk * yk
-        if sum_w > 0.0:
-            out[row] = sum_wy / sum_w
-            spread = sum_conf + sum_wyy - sum_wy * out[row]
-            conf[row] = math.sqrt(abs(spread)) / sum_w
-        else:
-            out[row] = 0.0
-            conf[row] = 1e20
+        spread = sum_conf + sum_wyy - sum_wy * out[row]
+        conf[row] = math.sqrt(abs(spread)) / sum_w
 
 
 @inline
