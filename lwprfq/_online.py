@@ -39,11 +39,12 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
     stores = [m.stores_[0] for m in models]
     counts_before = [int(np.sum(A == a)) for a in range(len(models))]
     scratch = K.new_scratch(n_in)
+    one_row = K.new_row(n_in)
     row = 0
     while row < S.shape[0]:
         fields = tuple(tuple(getattr(st, f) for st in stores) for f in L.RFStore.FIELDS)
         row, full = _pass(checked["dims"], S, A, R, S2, terminal, gamma, CUTOFF, *fields, checked["par"], checked["init"], row, *scratch,
-                          np.zeros((0, n_in)))
+                          np.zeros((0, n_in)), *one_row)
         if full >= 0:
             stores[full].reserve(1)
     for m, n in zip(models, counts_before):
@@ -51,11 +52,13 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
 
 
 @K.jit_no_refcount
-def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start, ws_mats, ws_vecs, ws_xres, no_rows):
+def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start, ws_mats, ws_vecs, ws_xres,
+          no_rows, x_row, y_row, yp_row):
+    # each update goes through update_rows as a one-row batch: the per-sample
+    # step is compiled once per dimension for every caller (13 s each)
     n = S.shape[0]
     n_in = len(dims)
     n_act = len(mats)
-    scratch = K.scratch_views(ws_mats, ws_vecs, ws_xres)
     # predict_one's work arrays: free rows of step()'s scratch between steps
     dx, s, xu = ws_vecs[7], ws_vecs[5], ws_vecs[6]
     for row in range(start, n):
@@ -69,5 +72,9 @@ def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, 
         a = A[row]
         if counts[a][L.N_RFS] >= nregs[a].shape[0]:
             return row, a
-        K.step(n_in, S[row], target, mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a], counts[a], par, init, scratch, no_rows, 0)
+        for i in range(n_in):
+            x_row[0, i] = S[row, i]
+        y_row[0] = target
+        K.update_rows(dims, x_row, y_row, np.int64(0), mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a], counts[a],
+                      par, init, yp_row, ws_mats, ws_vecs, ws_xres, no_rows)
     return n, -1

@@ -673,11 +673,15 @@ def update_rows(dims, X, y, start, mat, pvec, proj, vec, scal, nreg, count, par,
 
 
 @jit_no_refcount
-def update_single(dims, x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres, no_rows):
+def update_single(dims, x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres,
+                  no_rows, x_row, y_row, yp_row):
     """One raw sample for one output: the fast path of ``LWPR.update``.
 
     Checks before touching anything; returns (status, prediction) with
     status 0 on success, 1 for a non-finite input, 2 when the store is full.
+    The normalised sample goes through :func:`update_rows` as a one-row
+    batch (``x_row``, ``y_row``, ``yp_row`` from :func:`new_row`), so that
+    the per-sample step is compiled once per dimension, not once per caller.
     """
     n_in = len(dims)
     if not math.isfinite(y):
@@ -687,11 +691,17 @@ def update_single(dims, x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nre
             return 1, 0.0
     if count[N_RFS] >= nreg.shape[0]:
         return 2, 0.0
-    xn = vecs[7]
     for i in range(n_in):
-        xn[i] = x[i] / norm_in[i]
-    yp = step(n_in, xn, y / norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch_views(mats, vecs, xres), no_rows, 0)
-    return 0, yp * norm_out
+        x_row[0, i] = x[i] / norm_in[i]
+    y_row[0] = y / norm_out
+    update_rows(dims, x_row, y_row, np.int64(0), mat, pvec, proj, vec, scal, nreg, count, par, init, yp_row,
+                mats, vecs, xres, no_rows)
+    return 0, yp_row[0] * norm_out
+
+
+def new_row(n_in: int) -> tuple:
+    """A one-row batch for :func:`update_rows`: inputs, target, prediction."""
+    return np.zeros((1, n_in)), np.zeros(1), np.zeros(1)
 
 
 @jit

@@ -471,7 +471,8 @@ class LWPR:
         single = checked.get("single")
         if single is None:  # the kernel's fixed arguments, built once per checked parameter set
             single = checked["single"] = ((checked["norm_in"], checked["norm_out"][0]),
-                                          (checked["par"], checked["init"], *checked["scratch"], checked["no_rows"]))
+                                          (checked["par"], checked["init"], *checked["scratch"], checked["no_rows"],
+                                           *K.new_row(self.n_in_)))
         args, tail = single
         dims = checked["dims"]
         status, yp = K.update_single(dims, x, y, *args, *store.arrays(), *tail)
