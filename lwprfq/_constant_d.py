@@ -9,7 +9,11 @@ pass over the inputs, when each field is born (and from which template),
 when it is pruned, and which samples update it with which activation.  Each
 iteration then replays the regressions field by field: every field's state
 stays in cache while it runs through its own samples, instead of thousands
-of fields being visited for every sample.
+of fields being visited for every sample.  The running means of x in each
+field do not depend on the targets either: they are computed once per plan
+(:func:`_means`), which costs ``n_in + 2`` floats of memory per update of a
+field and takes a division and the means' arithmetic out of every replayed
+update.
 
 The replay performs, for every field, the same floating-point operations in
 the same order as :meth:`LWPR.fit`; the resulting models, and the
@@ -54,6 +58,7 @@ class ConstantDPlan:
          self.upd_start, self.upd_sample, self.upd_w, self.trusted,
          self.field_D) = _structure(K.dims(self.X.shape[1]), self.X, self.par, self.init, self.row_D)
         self.n_fields = self.birth.shape[0]
+        self.means = _means(K.dims(self.X.shape[1]), self.X, self.upd_start, self.upd_sample, self.upd_w, self.par)
         # the fields born from each template, in order of birth
         has = self.template >= 0
         self.children = np.flatnonzero(has)[np.argsort(self.template[has], kind="stable")]
@@ -72,8 +77,8 @@ class ConstantDPlan:
         scratch = model._ensure_checked()["scratch"]
         snaps = (np.empty(self.n_fields, dtype=np.int64), np.empty(self.n_fields))
         _replay(K.dims(self.X.shape[1]), self.X, y, self.birth, self.template, self.final_slot, self.upd_start, self.upd_sample,
-                self.upd_w, self.child_start, self.children, *snaps, *store.arrays(), self.par, self.init, *scratch,
-                self.row_D)
+                self.upd_w, *self.means, self.child_start, self.children, *snaps, *store.arrays(), self.par, self.init,
+                *scratch, self.row_D)
         store.count[L.N_RFS] = self.n_final
         store.count[L.N_PRUNED] = self.n_pruned
         model.n_data_ = self.X.shape[0]
@@ -232,8 +237,9 @@ def _grow_float(a):
 
 
 @K.jit_no_refcount
-def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, child_start, children,
-            snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres, row_D):
+def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, upd_xmz, upd_swl, upd_inv, mean_x, var_x,
+            child_start, children, snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres,
+            row_D):
     """Every field's regressions, field after field, in order of birth.
 
     A field born from a template starts from the template's number of
@@ -246,7 +252,7 @@ def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_
     tau = par[L.TAU_LAMBDA]
     lam_inf = par[L.FINAL_LAMBDA] * (1.0 - tau)
     spare = nreg.shape[0] - 1
-    e_cv, xmz, s, xu = vecs[0], vecs[4], vecs[5], vecs[6]
+    e_cv, s, xu = vecs[0], vecs[5], vecs[6]
     for f in range(n_ids):
         k = final_slot[f] if final_slot[f] >= 0 else spare
         b = birth[f]
@@ -277,14 +283,18 @@ def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_
                 snap_beta0[children[c]] = scal[k, L.BETA0]
                 c += 1
             w = upd_w[e]
-            x = X[row]
             scal[k, L.W] = w
-            ymz = K.update_means(n_in, k, x, y[row], w, vec, proj, scal, xmz)
-            K.update_regression(n_in, k, xmz, ymz, w, pvec, proj, scal, nreg, xres, e_cv, s, xu)
+            # update_means, with its target-independent terms from _means
+            beta0 = (upd_swl[e] * scal[k, L.BETA0] + w * y[row]) * upd_inv[e]
+            scal[k, L.BETA0] = beta0
+            K.update_regression(n_in, k, upd_xmz[e], y[row] - beta0, w, pvec, proj, scal, nreg, xres, e_cv, s, xu)
             K.maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in)
             for j in range(nreg[k]):
                 proj[k, L.N_DATA, j] = proj[k, L.N_DATA, j] * proj[k, L.LAM, j] + 1.0
                 proj[k, L.LAM, j] = tau * proj[k, L.LAM, j] + lam_inf
+        for i in range(n_in):
+            vec[k, L.MEAN_X, i] = mean_x[f, i]
+            vec[k, L.VAR_X, i] = var_x[f, i]
         while c < c_end:
             snap_nreg[children[c]] = nreg[k]
             snap_beta0[children[c]] = scal[k, L.BETA0]
@@ -292,6 +302,46 @@ def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_
         # the activation of the last sample, as the sample-by-sample loop leaves it
         last = upd_start[f + 1] - 1
         scal[k, L.W] = upd_w[last] if last >= upd_start[f] and upd_sample[last] == n - 1 else 0.0
+
+
+@K.jit
+def _means(dims, X, upd_start, upd_sample, upd_w, par):
+    """The terms of ``update_means`` that do not depend on the targets.
+
+    A field's forgetting weight sum_w * lambda of its first projection, and
+    so its running means and variances of x, evolve the same way at every
+    iteration.  For each update: x minus its new mean, sum_w * lambda and
+    1 / (sum_w * lambda + w), as update_means computes them; for each field
+    the final means and variances.
+    """
+    n_in = len(dims)
+    n_ids = upd_start.shape[0] - 1
+    tau = par[L.TAU_LAMBDA]
+    lam_inf = par[L.FINAL_LAMBDA] * (1.0 - tau)
+    n_upd = upd_sample.shape[0]
+    xmz = np.empty((n_upd, n_in))
+    swl = np.empty(n_upd)
+    inv = np.empty(n_upd)
+    mean_x = np.zeros((n_ids, n_in))
+    var_x = np.zeros((n_ids, n_in))
+    for f in range(n_ids):
+        sum_w = 1e-10  # as init_rf leaves the first projection
+        lam = par[L.INIT_LAMBDA]
+        for e in range(upd_start[f], upd_start[f + 1]):
+            x = X[upd_sample[e]]
+            w = upd_w[e]
+            s = sum_w * lam
+            r = 1.0 / (s + w)
+            for i in range(n_in):
+                mean = (s * mean_x[f, i] + w * x[i]) * r
+                mean_x[f, i] = mean
+                xmz[e, i] = x[i] - mean
+                var_x[f, i] = (s * var_x[f, i] + w * xmz[e, i] * xmz[e, i]) * r
+            swl[e] = s
+            inv[e] = r
+            sum_w = s + w  # update_regression: sum_w * lambda + w
+            lam = tau * lam + lam_inf
+    return xmz, swl, inv, mean_x, var_x
 
 
 @K.jit
