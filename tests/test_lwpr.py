@@ -178,6 +178,43 @@ def test_confidence_grows_away_from_the_data(cross_model):
     assert np.all(c_in > 0) and c_edge.min() > c_in.max()
 
 
+def test_float32_screen_keeps_every_field_inside_the_cut(cross_model):
+    """Queries a hair inside and outside each field's cut predict the same bits with and without the screen."""
+    from lwprfq.lwpr import _kernels as K
+
+    store = cross_model.stores_[0]
+    checked = cross_model._ensure_checked()
+    gathered = K.gather_trusted(*store.arrays())
+    centre_t, diag_t, screen = gathered[6], gathered[7], gathered[10]
+    assert screen[-1] == 1.0  # the screen applies to this model
+    cutoff = 0.001
+    q_cut = K.q_limit(cutoff, 0)
+    rng = np.random.default_rng(0)
+    rel = np.array([-1e-6, -1e-9, -1e-13, 0.0, 1e-13, 1e-9, 1e-6])
+    v = rng.standard_normal((centre_t.shape[1], rel.size, 2))
+    v /= np.linalg.norm(v, axis=2, keepdims=True)
+    X = centre_t.T[:, None, :] + np.sqrt(q_cut * (1 + rel)[None, :, None] / diag_t.T[:, None, :]) * v
+    X = np.ascontiguousarray(X.reshape(-1, 2))
+    # the float32 distances alone would drop fields inside the cut: the margin is needed
+    d32 = X.astype(np.float32)[:, :, None] - gathered[8][None]
+    q32 = gathered[9][0] * d32[:, 0] ** 2 + gathered[9][1] * d32[:, 1] ** 2
+    d64 = X[:, :, None] - centre_t[None]
+    q64 = diag_t[0] * d64[:, 0] ** 2 + diag_t[1] * d64[:, 1] ** 2
+    assert np.any((q64 < q_cut) & (q32 >= q_cut))
+    unscreened = screen.copy()
+    unscreened[-1] = 0.0
+    outputs = []
+    for scr in (screen, unscreened):
+        for with_conf in (False, True):
+            out, conf = np.empty(len(X)), np.empty(len(X))
+            K.predict_rows(checked["dims"], X, cutoff, *gathered[:10], scr, store.pvec, store.proj, store.scal,
+                           store.nreg, checked["par"], with_conf, out, conf)
+            outputs.append((out, conf if with_conf else None))
+    for (a, ca), (b, cb) in zip(outputs[:2], outputs[2:]):
+        assert np.array_equal(a, b)
+        assert ca is None or np.array_equal(ca, cb)
+
+
 def test_bisquare_kernel_learns():
     X, y = cross_data(500, seed=11)
     model = LWPR(2, init_D=30.0, w_gen=0.2, kernel="bisquare").fit(X, y, n_epochs=10, shuffle=True, random_state=0)

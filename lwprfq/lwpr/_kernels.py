@@ -769,7 +769,68 @@ def gather_trusted(mat, pvec, proj, vec, scal, nreg, count):
             slope[t, i] = slopes_all[k, i]
             for j in range(n_in):
                 metric[t, i, j] = mat[k, D, i, j]
-    return keep, centre, metric, mean, slope, beta0, centre_t, diag_t
+    centre_t32, diag_t32, screen = screen_arrays(centre_t, diag_t)
+    return keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen
+
+
+# Unit roundoff of float32, and the range in which the float32 screen's
+# error bound holds (no subnormal metric, no overflow of a near distance).
+U32 = 2.0 ** -24
+SCREEN_MAX = 1e15
+SCREEN_MIN_D = 1e-30
+
+
+@inline
+def screen_arrays(centre_t, diag_t):
+    """Float32 copies of the fields' centres and diagonal metrics, and the screen's constants.
+
+    ``screen[i]`` is the square root of the largest D_ii, ``screen[n_in]``
+    the sum over i of that times the largest |c_i|, ``screen[n_in + 1]``
+    the largest D_ii of all, and ``screen[n_in + 2]`` is 1 when the values
+    lie where the error bound of :func:`screen_margin` holds, else 0.
+    """
+    n_in, n_keep = centre_t.shape
+    centre_t32 = centre_t.astype(np.float32)
+    diag_t32 = diag_t.astype(np.float32)
+    screen = np.zeros(n_in + 3)
+    ok = n_keep > 0
+    d_all = 0.0
+    for i in range(n_in):
+        c_max = 0.0
+        d_max = 0.0
+        for t in range(n_keep):
+            c_max = max(c_max, abs(centre_t[i, t]))
+            d_max = max(d_max, diag_t[i, t])
+            ok = ok and diag_t[i, t] >= SCREEN_MIN_D
+        ok = ok and c_max <= SCREEN_MAX and d_max <= SCREEN_MAX
+        screen[i] = math.sqrt(d_max)
+        screen[n_in] += screen[i] * c_max
+        d_all = max(d_all, d_max)
+    screen[n_in + 1] = d_all
+    screen[n_in + 2] = 1.0 if ok else 0.0
+    return centre_t32, diag_t32, screen
+
+
+@inline
+def screen_margin(n_in, x, q_cut, screen):
+    """A bound on |q32 - q| for every field with q < q_cut, or -1 when none is known.
+
+    With u the float32 unit roundoff and a_i = |x_i| + |c_i|, rounding x, c
+    and D to float32 and summing in float32 moves each field's diagonal
+    distance by at most u (2 sqrt(q_cut) S + (n_in + 2) q_cut) + 2 u^2 S^2,
+    S = sum_i a_i sqrt(max D_ii), to first order; the margin doubles that,
+    with slack for the second-order terms and for underflow.
+    """
+    if screen[n_in + 2] == 0.0 or q_cut == np.inf:
+        return -1.0
+    s_x = screen[n_in]
+    for i in range(n_in):
+        if not abs(x[i]) <= SCREEN_MAX:
+            return -1.0
+        s_x += abs(x[i]) * screen[i]
+    margin = 2.0 * (U32 * (2.01 * math.sqrt(q_cut) * s_x + 1.01 * (n_in + 5) * q_cut) + 2.01 * U32 * U32 * s_x * s_x)
+    margin += n_in * (screen[n_in + 1] + 1.0) * 1e-36
+    return margin if margin < 0.01 * q_cut else -1.0
 
 
 @inline
@@ -788,6 +849,27 @@ def field_distances(n_in, x, centre_t, diag_t, qs):
 
 
 @inline
+def field_distances32(n_in, x32, centre_t32, diag_t32, qs32):
+    """:func:`field_distances` in float32: twice the lanes per instruction."""
+    for t in range(qs32.shape[0]):
+        q = np.float32(0.0)
+        for i in range(n_in):
+            d = x32[i] - centre_t32[i, t]
+            q += diag_t32[i, t] * d * d
+        qs32[t] = q
+
+
+@inline
+def diagonal_distance(n_in, x, t, centre_t, diag_t):
+    """Field t's diagonal distance, with the arithmetic of :func:`field_distances`."""
+    q = 0.0
+    for i in range(n_in):
+        d = x[i] - centre_t[i, t]
+        q += diag_t[i, t] * d * d
+    return q
+
+
+@inline
 def full_distance(n_in, x, t, centre, metric):
     """(x - c)^T D (x - c) of field t with a full metric."""
     q = 0.0
@@ -800,8 +882,8 @@ def full_distance(n_in, x, t, centre, metric):
 
 
 @jit
-def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
-                 pvec, proj, scal, nreg, par, with_conf, out, conf):
+def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32,
+                 screen, pvec, proj, scal, nreg, par, with_conf, out, conf):
     """Eq. (9) for every row of normalised X, with confidence bounds.
 
     Takes the arrays of :func:`gather_trusted`.  The confidence bound follows
@@ -813,28 +895,52 @@ def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, cent
     """
     if with_conf:
         _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
-                           pvec, proj, scal, nreg, par, out, conf)
+                           centre_t32, diag_t32, screen, pvec, proj, scal, nreg, par, out, conf)
     else:
-        _predict_mean(dims, X, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, par, out)
+        _predict_mean(dims, X, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32,
+                      screen, par, out)
 
 
 @inline
-def active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w):
-    """The fields activated above ``cutoff`` at x, in order, and their weights; returns how many."""
+def active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w,
+                  centre_t32, diag_t32, screen, x32, qs32):
+    """The fields activated above ``cutoff`` at x, in order, and their weights; returns how many.
+
+    Diagonal metrics are first screened in float32 (:func:`screen_margin`):
+    a field whose float32 distance exceeds the cut by more than the bound on
+    its rounding error cannot be active, and every other field's distance
+    is computed again in float64, as without the screen.  The result is the
+    same bit for bit; the screen runs twice the lanes per instruction.
+    """
+    margin = screen_margin(n_in, x, q_cut, screen) if diag_only else -1.0
+    m = 0
+    if margin >= 0.0:
+        for i in range(n_in):
+            x32[i] = np.float32(x[i])
+        field_distances32(n_in, x32, centre_t32, diag_t32, qs32)
+        q_screen = q_cut + margin
+        for t in range(qs32.shape[0]):
+            if qs32[t] < q_screen:
+                m = admit(t, diagonal_distance(n_in, x, t, centre_t, diag_t), q_cut, cutoff, kernel, act, act_w, m)
+        return m
     if diag_only:
         field_distances(n_in, x, centre_t, diag_t, qs)
-    m = 0
     for t in range(qs.shape[0]):
-        q = qs[t] if diag_only else full_distance(n_in, x, t, centre, metric)
-        if q >= q_cut:
-            continue
-        w = activation(q, kernel)[0]
-        if w <= cutoff:
-            continue
-        act[m] = t
-        act_w[m] = w
-        m += 1
+        m = admit(t, qs[t] if diag_only else full_distance(n_in, x, t, centre, metric), q_cut, cutoff, kernel, act, act_w, m)
     return m
+
+
+@inline
+def admit(t, q, q_cut, cutoff, kernel, act, act_w, m):
+    """Append field t to the active list when its activation exceeds ``cutoff``; returns the new length."""
+    if q >= q_cut:
+        return m
+    w = activation(q, kernel)[0]
+    if w <= cutoff:
+        return m
+    act[m] = t
+    act_w[m] = w
+    return m + 1
 
 
 @inline
@@ -864,31 +970,37 @@ def scan_setup(par, cutoff, n_fields):
     qs = np.empty(n_fields)
     act = np.empty(n_fields, dtype=np.int64)
     act_w = np.empty(n_fields)
-    return par[DIAG_ONLY] != 0.0, kernel, q_limit(cutoff, kernel), qs, act, act_w
+    qs32 = np.empty(n_fields, dtype=np.float32)
+    return par[DIAG_ONLY] != 0.0, kernel, q_limit(cutoff, kernel), qs, act, act_w, qs32
 
 
 @jit
-def _predict_mean(dims, X, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, par, out):
+def _predict_mean(dims, X, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen,
+                  par, out):
     n_in = len(dims)
-    diag_only, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, beta0.shape[0])
+    diag_only, kernel, q_cut, qs, act, act_w, qs32 = scan_setup(par, cutoff, beta0.shape[0])
+    x32 = np.empty(n_in, dtype=np.float32)
     for row in range(X.shape[0]):
         x = X[row]
-        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w)
+        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w,
+                          centre_t32, diag_t32, screen, x32, qs32)
         sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
         out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0
 
 
 @jit
-def _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
-                       pvec, proj, scal, nreg, par, out, conf):
+def _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32,
+                       screen, pvec, proj, scal, nreg, par, out, conf):
     n_in = len(dims)
-    diag_only, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, keep.shape[0])
+    diag_only, kernel, q_cut, qs, act, act_w, qs32 = scan_setup(par, cutoff, keep.shape[0])
+    x32 = np.empty(n_in, dtype=np.float32)
     dx = np.empty(n_in)
     s = np.empty(n_in)
     xu = np.empty(n_in)
     for row in range(X.shape[0]):
         x = X[row]
-        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w)
+        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w,
+                          centre_t32, diag_t32, screen, x32, qs32)
         sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
         if sum_w == 0.0:
             out[row] = 0.0
