@@ -834,35 +834,22 @@ def screen_margin(n_in, x, q_cut, screen):
 
 
 @inline
-def field_distances(n_in, x, centre_t, diag_t, qs):
+def field_distances(n_in, x, centre_t, diag_t, qs, zero):
     """Diagonal-metric distances of x to every field, each summed in order of i.
 
     The loop over fields is the inner one of the compiled code: the
-    compiler vectorises it with the sum of each field in a register.
+    compiler vectorises it with the sum of each field in a register.  With
+    float32 arrays and ``zero`` a float32, it runs twice the lanes per
+    instruction (the screen of :func:`active_fields`).
     """
     for t in range(qs.shape[0]):
-        q = 0.0
-        for i in range(n_in):
-            d = x[i] - centre_t[i, t]
-            q += diag_t[i, t] * d * d
-        qs[t] = q
+        qs[t] = diagonal_distance(n_in, x, t, centre_t, diag_t, zero)
 
 
 @inline
-def field_distances32(n_in, x32, centre_t32, diag_t32, qs32):
-    """:func:`field_distances` in float32: twice the lanes per instruction."""
-    for t in range(qs32.shape[0]):
-        q = np.float32(0.0)
-        for i in range(n_in):
-            d = x32[i] - centre_t32[i, t]
-            q += diag_t32[i, t] * d * d
-        qs32[t] = q
-
-
-@inline
-def diagonal_distance(n_in, x, t, centre_t, diag_t):
-    """Field t's diagonal distance, with the arithmetic of :func:`field_distances`."""
-    q = 0.0
+def diagonal_distance(n_in, x, t, centre_t, diag_t, zero):
+    """Field t's diagonal distance, summed from ``zero`` (whose type sets the arithmetic's)."""
+    q = zero
     for i in range(n_in):
         d = x[i] - centre_t[i, t]
         q += diag_t[i, t] * d * d
@@ -917,14 +904,14 @@ def active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, cen
     if margin >= 0.0:
         for i in range(n_in):
             x32[i] = np.float32(x[i])
-        field_distances32(n_in, x32, centre_t32, diag_t32, qs32)
+        field_distances(n_in, x32, centre_t32, diag_t32, qs32, np.float32(0.0))
         q_screen = q_cut + margin
         for t in range(qs32.shape[0]):
             if qs32[t] < q_screen:
-                m = admit(t, diagonal_distance(n_in, x, t, centre_t, diag_t), q_cut, cutoff, kernel, act, act_w, m)
+                m = admit(t, diagonal_distance(n_in, x, t, centre_t, diag_t, 0.0), q_cut, cutoff, kernel, act, act_w, m)
         return m
     if diag_only:
-        field_distances(n_in, x, centre_t, diag_t, qs)
+        field_distances(n_in, x, centre_t, diag_t, qs, 0.0)
     for t in range(qs.shape[0]):
         m = admit(t, qs[t] if diag_only else full_distance(n_in, x, t, centre, metric), q_cut, cutoff, kernel, act, act_w, m)
     return m
