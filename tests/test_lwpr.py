@@ -201,18 +201,11 @@ def test_float32_screen_keeps_every_field_inside_the_cut(cross_model):
     d64 = X[:, :, None] - centre_t[None]
     q64 = diag_t[0] * d64[:, 0] ** 2 + diag_t[1] * d64[:, 1] ** 2
     assert np.any((q64 < q_cut) & (q32 >= q_cut))
-    unscreened = screen.copy()
-    unscreened[-1] = 0.0
-    outputs = []
-    for scr in (screen, unscreened):
-        for with_conf in (False, True):
-            out, conf = np.empty(len(X)), np.empty(len(X))
-            K.predict_rows(checked["dims"], X, cutoff, *gathered[:10], scr, store.pvec, store.proj, store.scal,
-                           store.nreg, checked["par"], with_conf, out, conf)
-            outputs.append((out, conf if with_conf else None))
-    for (a, ca), (b, cb) in zip(outputs[:2], outputs[2:]):
-        assert np.array_equal(a, b)
-        assert ca is None or np.array_equal(ca, cb)
+    dims, par = checked["dims"], checked["par"]
+    screened, plain = np.empty(len(X)), np.empty(len(X))
+    assert K._predict_screened(dims, X, cutoff, *gathered[3:10], screen, par, screened) == len(X)
+    K._predict_mean(dims, X, 0, cutoff, *gathered[1:8], par, plain)
+    assert np.array_equal(screened, plain)
 
 
 def test_bisquare_kernel_learns():

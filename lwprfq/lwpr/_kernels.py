@@ -878,40 +878,26 @@ def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, cent
     each field's predictive variance
     sum_e_cv2 / (sum_w - SSp) * (1 + w * sum_j s_j^2 / SS2_j).
     Without bounds a loop of its own runs, free of their branches (1.2x
-    faster); both give the same predictions.
+    faster); both give the same predictions.  That loop first tries the
+    float32 screen of :func:`_predict_screened` on large diagonal models.
     """
     if with_conf:
         _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
-                           centre_t32, diag_t32, screen, pvec, proj, scal, nreg, par, out, conf)
-    else:
-        _predict_mean(dims, X, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32,
-                      screen, par, out)
+                           pvec, proj, scal, nreg, par, out, conf)
+        return
+    start = 0
+    if par[DIAG_ONLY] != 0.0 and beta0.shape[0] >= SCREEN_MIN_FIELDS:
+        start = _predict_screened(dims, X, cutoff, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen,
+                                  par, out)
+    _predict_mean(dims, X, start, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, par, out)
 
 
 @inline
-def active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w,
-                  centre_t32, diag_t32, screen, x32, qs32):
-    """The fields activated above ``cutoff`` at x, in order, and their weights; returns how many.
-
-    Diagonal metrics are first screened in float32 (:func:`screen_margin`):
-    a field whose float32 distance exceeds the cut by more than the bound on
-    its rounding error cannot be active, and every other field's distance
-    is computed again in float64, as without the screen.  The result is the
-    same bit for bit; the screen runs twice the lanes per instruction.
-    """
-    margin = screen_margin(n_in, x, q_cut, screen) if diag_only else -1.0
-    m = 0
-    if margin >= 0.0:
-        for i in range(n_in):
-            x32[i] = np.float32(x[i])
-        field_distances(n_in, x32, centre_t32, diag_t32, qs32, np.float32(0.0))
-        q_screen = q_cut + margin
-        for t in range(qs32.shape[0]):
-            if qs32[t] < q_screen:
-                m = admit(t, diagonal_distance(n_in, x, t, centre_t, diag_t, 0.0), q_cut, cutoff, kernel, act, act_w, m)
-        return m
+def active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w):
+    """The fields activated above ``cutoff`` at x, in order, and their weights; returns how many."""
     if diag_only:
         field_distances(n_in, x, centre_t, diag_t, qs, 0.0)
+    m = 0
     for t in range(qs.shape[0]):
         m = admit(t, qs[t] if diag_only else full_distance(n_in, x, t, centre, metric), q_cut, cutoff, kernel, act, act_w, m)
     return m
@@ -919,7 +905,7 @@ def active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, cen
 
 @inline
 def admit(t, q, q_cut, cutoff, kernel, act, act_w, m):
-    """Append field t to the active list when its activation exceeds ``cutoff``; returns the new length."""
+    """Append field t to the active list when its activation exceeds ``cutoff``; returns the list's new length."""
     if q >= q_cut:
         return m
     w = activation(q, kernel)[0]
@@ -928,6 +914,27 @@ def admit(t, q, q_cut, cutoff, kernel, act, act_w, m):
     act[m] = t
     act_w[m] = w
     return m + 1
+
+
+@inline
+def screened_fields(n_in, x, q_screen, q_cut, cutoff, kernel, centre_t, diag_t, act, act_w, centre_t32, diag_t32, x32, qs32):
+    """:func:`active_fields` for a diagonal metric, through the float32 screen.
+
+    A field whose float32 distance exceeds the cut by more than the bound on
+    its rounding error (:func:`screen_margin`, in ``q_screen``) cannot be
+    active; every other field's distance is computed again in float64 with
+    the arithmetic of :func:`active_fields`, so the active fields and their
+    weights are the same bit for bit.  The screen runs twice the lanes per
+    instruction.
+    """
+    for i in range(n_in):
+        x32[i] = np.float32(x[i])
+    field_distances(n_in, x32, centre_t32, diag_t32, qs32, np.float32(0.0))
+    m = 0
+    for t in range(qs32.shape[0]):
+        if qs32[t] < q_screen:
+            m = admit(t, diagonal_distance(n_in, x, t, centre_t, diag_t, 0.0), q_cut, cutoff, kernel, act, act_w, m)
+    return m
 
 
 @inline
@@ -957,37 +964,62 @@ def scan_setup(par, cutoff, n_fields):
     qs = np.empty(n_fields)
     act = np.empty(n_fields, dtype=np.int64)
     act_w = np.empty(n_fields)
-    qs32 = np.empty(n_fields, dtype=np.float32)
-    return par[DIAG_ONLY] != 0.0, kernel, q_limit(cutoff, kernel), qs, act, act_w, qs32
+    return par[DIAG_ONLY] != 0.0, kernel, q_limit(cutoff, kernel), qs, act, act_w
+
+
+# The float32 screen is tried on diagonal models of at least this many
+# fields, and kept while at most a quarter of them are active at the queries
+# so far: it pays where most fields are far from a query (Table II's models:
+# 3.5 % of about 2300), and costs where most are near.
+SCREEN_MIN_FIELDS = 64
 
 
 @jit
-def _predict_mean(dims, X, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen,
-                  par, out):
+def _predict_screened(dims, X, cutoff, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen, par, out):
+    """:func:`_predict_mean` through the float32 screen, for as long as it pays; returns the first row not done.
+
+    Compiled apart from the plain loop, which it would otherwise slow down.
+    """
     n_in = len(dims)
-    diag_only, kernel, q_cut, qs, act, act_w, qs32 = scan_setup(par, cutoff, beta0.shape[0])
+    _, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, beta0.shape[0])
     x32 = np.empty(n_in, dtype=np.float32)
+    qs32 = np.empty(beta0.shape[0], dtype=np.float32)
+    n_active = 0
     for row in range(X.shape[0]):
         x = X[row]
-        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w,
-                          centre_t32, diag_t32, screen, x32, qs32)
+        margin = screen_margin(n_in, x, q_cut, screen)
+        if margin < 0.0 or 4 * n_active > row * beta0.shape[0]:
+            return row
+        m = screened_fields(n_in, x, q_cut + margin, q_cut, cutoff, kernel, centre_t, diag_t, act, act_w,
+                            centre_t32, diag_t32, x32, qs32)
+        n_active += m
+        sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
+        out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0
+    return X.shape[0]
+
+
+@jit
+def _predict_mean(dims, X, start, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, par, out):
+    n_in = len(dims)
+    diag_only, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, beta0.shape[0])
+    for row in range(start, X.shape[0]):
+        x = X[row]
+        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w)
         sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
         out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0
 
 
 @jit
-def _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32,
-                       screen, pvec, proj, scal, nreg, par, out, conf):
+def _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
+                       pvec, proj, scal, nreg, par, out, conf):
     n_in = len(dims)
-    diag_only, kernel, q_cut, qs, act, act_w, qs32 = scan_setup(par, cutoff, keep.shape[0])
-    x32 = np.empty(n_in, dtype=np.float32)
+    diag_only, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, keep.shape[0])
     dx = np.empty(n_in)
     s = np.empty(n_in)
     xu = np.empty(n_in)
     for row in range(X.shape[0]):
         x = X[row]
-        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w,
-                          centre_t32, diag_t32, screen, x32, qs32)
+        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w)
         sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
         if sum_w == 0.0:
             out[row] = 0.0
