@@ -818,8 +818,9 @@ def screen_margin(n_in, x, q_cut, screen):
     With u the float32 unit roundoff and a_i = |x_i| + |c_i|, rounding x, c
     and D to float32 and summing in float32 moves each field's diagonal
     distance by at most u (2 sqrt(q_cut) S + (n_in + 2) q_cut) + 2 u^2 S^2,
-    S = sum_i a_i sqrt(max D_ii), to first order; the margin doubles that,
-    with slack for the second-order terms and for underflow.
+    S = sum_i a_i sqrt(max D_ii), to first order.  The margin doubles that,
+    with slack for the second-order terms (factors 2.01 and 1.01, and
+    n_in + 5 for n_in + 2) and an absolute term for underflow.
     """
     if screen[n_in + 2] == 0.0 or q_cut == np.inf:
         return -1.0
@@ -840,7 +841,7 @@ def field_distances(n_in, x, centre_t, diag_t, qs, zero):
     The loop over fields is the inner one of the compiled code: the
     compiler vectorises it with the sum of each field in a register.  With
     float32 arrays and ``zero`` a float32, it runs twice the lanes per
-    instruction (the screen of :func:`active_fields`).
+    instruction (the screen of :func:`screened_fields`).
     """
     for t in range(qs.shape[0]):
         qs[t] = diagonal_distance(n_in, x, t, centre_t, diag_t, zero)
@@ -981,7 +982,7 @@ def _predict_screened(dims, X, cutoff, mean, slope, beta0, centre_t, diag_t, cen
     Compiled apart from the plain loop, which it would otherwise slow down.
     """
     n_in = len(dims)
-    _, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, beta0.shape[0])
+    _, kernel, q_cut, _, act, act_w = scan_setup(par, cutoff, beta0.shape[0])
     x32 = np.empty(n_in, dtype=np.float32)
     qs32 = np.empty(beta0.shape[0], dtype=np.float32)
     n_active = 0
