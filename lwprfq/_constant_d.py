@@ -172,9 +172,9 @@ def _structure(dims, X, par, init, row_D):
             if w <= K.W_UPDATE:
                 continue
             if n_ent == ent_id.shape[0]:
-                ent_id = _grow_int(ent_id)
-                ent_sample = _grow_int(ent_sample)
-                ent_w = _grow_float(ent_w)
+                ent_id = _grown(ent_id)
+                ent_sample = _grown(ent_sample)
+                ent_w = _grown(ent_w)
             ent_id[n_ent] = f
             ent_sample[n_ent] = row
             ent_w[n_ent] = w
@@ -217,22 +217,22 @@ def _structure(dims, X, par, init, row_D):
     upd_w = ent_w[:n_ent][order]
     counts = np.bincount(ent_id[:n_ent], minlength=n_ids)
     upd_start = np.zeros(n_ids + 1, dtype=np.int64)
-    upd_start[1:] = np.cumsum(counts)
+    for f in range(n_ids):  # a loop, not a slice assignment: see _grown
+        upd_start[f + 1] = upd_start[f] + counts[f]
     return (birth[:n_ids].copy(), template[:n_ids].copy(), final_slot, n_slots, n_pruned,
             upd_start, upd_sample, upd_w, trust[:n_ids].copy(), field_D[:n_ids].copy())
 
 
 @K.jit
-def _grow_int(a):
+def _grown(a):
+    """``a`` at the start of an array twice as long.
+
+    Copied element by element: a slice assignment would make numba compile
+    its shape-mismatch error path, 2.5 s of every cold compile of the plan.
+    """
     b = np.empty(2 * a.shape[0], dtype=a.dtype)
-    b[: a.shape[0]] = a
-    return b
-
-
-@K.jit
-def _grow_float(a):
-    b = np.empty(2 * a.shape[0])
-    b[: a.shape[0]] = a
+    for i in range(a.shape[0]):
+        b[i] = a[i]
     return b
 
 
@@ -379,8 +379,8 @@ def _activations(dims, Z, centres, metrics, trusted, D, par, cutoff):
             if w <= cutoff:
                 continue
             if m == slots.shape[0]:
-                slots = _grow_int(slots)
-                ws = _grow_float(ws)
+                slots = _grown(slots)
+                ws = _grown(ws)
             slots[m] = k
             ws[m] = w
             m += 1

@@ -578,8 +578,8 @@ def scratch_views(mats, vecs, xres):
     return (mats[0], mats[1], mats[2], mats[3], vecs[0], vecs[1], vecs[2], vecs[3], vecs[4], vecs[5], vecs[6], xres)
 
 
-@inline
-def step(n_in, x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch, row_D, row):
+@jit_no_refcount
+def step(dims, x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch, row_D, row):
     """One sample of the reference library's ``update``, for one output.
 
     Every field activated above ``W_UPDATE`` updates its means, its PLS
@@ -589,7 +589,14 @@ def step(n_in, x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratc
     active is pruned when both exceed ``w_prune``.  Returns the weighted
     prediction of the trusted fields.  Room for one more field is required.
     A new field takes the metric ``row_D[row]`` when ``row_D`` has rows.
+
+    Compiled on its own rather than inlined into :func:`update_rows`: numba
+    inlines a function by copying its IR, at a cost that grows with the
+    square of its size, and this one holds every per-field helper.  Apart
+    it compiles in two thirds of the time (update_rows for 6 inputs: 13 s
+    against 21 s, cold cache); one call per sample costs nothing measurable.
     """
+    n_in = len(dims)
     dwdM, dJdM, ddwdMdM, ddJ2dMdM, e_cv, ps, pse, dx, xmz, s, xu, xres = scratch
     diag_only = par[DIAG_ONLY] != 0.0
     kernel = int(par[KERNEL])
@@ -668,7 +675,7 @@ def update_rows(dims, X, y, start, mat, pvec, proj, vec, scal, nreg, count, par,
     for row in range(start, n):
         if count[N_RFS] >= capacity:
             return row
-        yp_out[row] = step(len(dims), X[row], y[row], mat, pvec, proj, vec, scal, nreg, count, par, init, scratch, row_D, row)
+        yp_out[row] = step(dims, X[row], y[row], mat, pvec, proj, vec, scal, nreg, count, par, init, scratch, row_D, row)
     return n
 
 
