@@ -11,11 +11,13 @@ def _without_timing(records):
     return [{k: v for k, v in r.items() if k != "meta"} for r in records]
 
 
-def test_table1_on_a_local_dask_cluster_gives_the_records_of_two_local_workers(tmp_path):
+def test_table1_on_a_local_dask_cluster_gives_the_records_of_a_run_in_process(tmp_path):
     from dask.distributed import Client, LocalCluster, get_task_stream
 
     grid = {"variants": ("constant_D", "online"), "sizes": (50,), "n_runs": 2, "progress": False}
-    local = paper.table1(n_jobs=2, results_dir=tmp_path / "local", **grid)
+    # in this process, so that the kernels compile once here and the cluster's workers load them
+    # from the cache (two local workers would compile each one twice at the same time)
+    local = paper.table1(n_jobs=1, results_dir=tmp_path / "local", **grid)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address=None) as cluster, Client(cluster) as client:
         with get_task_stream(client) as stream, parallel_config(backend="dask"):
