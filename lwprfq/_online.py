@@ -59,7 +59,7 @@ def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, 
     n = S.shape[0]
     n_in = len(dims)
     n_act = len(mats)
-    # predict_one's work arrays: free rows of step()'s scratch between steps
+    # predict_one's work arrays: rows of update_rows' scratch, free between its calls
     dx, s, xu = ws_vecs[7], ws_vecs[5], ws_vecs[6]
     for row in range(start, n):
         target = R[row]

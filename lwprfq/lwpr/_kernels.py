@@ -574,108 +574,99 @@ def new_scratch(n_in: int) -> tuple:
 
 @inline
 def scratch_views(mats, vecs, xres):
-    """The named work arrays of :func:`step`, as views made once per call."""
+    """The named work arrays of :func:`update_rows`, as views made once per call."""
     return (mats[0], mats[1], mats[2], mats[3], vecs[0], vecs[1], vecs[2], vecs[3], vecs[4], vecs[5], vecs[6], xres)
-
-
-@jit_no_refcount
-def step(dims, x, yr, mat, pvec, proj, vec, scal, nreg, count, par, init, scratch, row_D, row):
-    """One sample of the reference library's ``update``, for one output.
-
-    Every field activated above ``W_UPDATE`` updates its means, its PLS
-    regression, its metric (``update_D``) and maybe its number of
-    projections, and its forgetting factors anneal.  Then a new field is
-    made when none is activated above ``w_gen``, or one of the two most
-    active is pruned when both exceed ``w_prune``.  Returns the weighted
-    prediction of the trusted fields.  Room for one more field is required.
-    A new field takes the metric ``row_D[row]`` when ``row_D`` has rows.
-
-    Compiled on its own rather than inlined into :func:`update_rows`: numba
-    inlines a function by copying its IR, at a cost that grows with the
-    square of its size, and this one holds every per-field helper.  Apart
-    it compiles in two thirds of the time (update_rows for 6 inputs: 13 s
-    against 21 s, cold cache); one call per sample costs nothing measurable.
-    """
-    n_in = len(dims)
-    dwdM, dJdM, ddwdMdM, ddJ2dMdM, e_cv, ps, pse, dx, xmz, s, xu, xres = scratch
-    diag_only = par[DIAG_ONLY] != 0.0
-    kernel = int(par[KERNEL])
-    tau = par[TAU_LAMBDA]
-    lam_inf = par[FINAL_LAMBDA] * (1.0 - tau)
-    q_upd = q_limit(W_UPDATE, kernel)
-    # the two most active fields, tracked by distance (w decreases with q)
-    q_max = np.inf
-    q_sec = np.inf
-    i_max = -1
-    i_sec = -1
-    yp = 0.0
-    sum_w = 0.0
-    for k in range(count[N_RFS]):
-        # the distance is computed here rather than by mahalanobis(): numba
-        # adds reference counting around each inlined call taking arrays,
-        # which doubled the cost of this scan over all fields
-        q = 0.0
-        if diag_only:
-            for i in range(n_in):
-                d = x[i] - vec[k, C, i]
-                q += mat[k, D, i, i] * d * d
-        else:
-            for i in range(n_in):
-                acc = 0.0
-                for j in range(n_in):
-                    acc += mat[k, D, i, j] * (x[j] - vec[k, C, j])
-                q += (x[i] - vec[k, C, i]) * acc
-        i_max, q_max, i_sec, q_sec = top_two(k, q, i_max, q_max, i_sec, q_sec)
-        if q >= q_upd:
-            scal[k, W] = 0.0
-            continue
-        w, w_dq, w_dqdq = activation(q, kernel)
-        if w <= W_UPDATE:
-            scal[k, W] = 0.0
-            continue
-        scal[k, W] = w
-        ymz = update_means(n_in, k, x, yr, w, vec, proj, scal, xmz)
-        yk, e_cv_k, e_k = update_regression(n_in, k, xmz, ymz, w, pvec, proj, scal, nreg, xres, e_cv, s, xu)
-        if scal[k, TRUST] != 0.0:
-            yp += w * yk
-            sum_w += w
-        if par[UPDATE_D] != 0.0:
-            update_metric(n_in, k, x, w, w_dq, w_dqdq, e_cv_k, e_k, mat, vec, proj, scal, nreg, par,
-                          dwdM, dJdM, ddwdMdM, ddJ2dMdM, ps, pse, dx)
-        maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in)
-        for j in range(nreg[k]):
-            proj[k, N_DATA, j] = proj[k, N_DATA, j] * proj[k, LAM, j] + 1.0
-            proj[k, LAM, j] = tau * proj[k, LAM, j] + lam_inf
-    w_max = activation(q_max, kernel)[0] if i_max >= 0 else 0.0
-    w_sec = activation(q_sec, kernel)[0] if i_sec >= 0 else 0.0
-    if w_max <= par[W_GEN]:
-        template = i_max if (w_max > 0.1 * par[W_GEN] and scal[i_max, TRUST] != 0.0) else -1
-        k_new = count[N_RFS]
-        init_rf(n_in, k_new, x, yr, template, init, mat, pvec, proj, vec, scal, nreg, par, row_D, row)
-        count[N_RFS] = k_new + 1
-    elif w_sec > par[W_PRUNE]:
-        prune(n_in, i_max, i_sec, mat, pvec, proj, vec, scal, nreg, count)
-    return yp / sum_w if sum_w > 0.0 else 0.0
 
 
 @jit_no_refcount
 def update_rows(dims, X, y, start, mat, pvec, proj, vec, scal, nreg, count, par, init, yp_out, mats, vecs, xres, row_D):
     """Feed rows ``start, start+1, ...`` of normalised X, y in order.
 
-    ``row_D`` is empty, or holds one diagonal metric per row for the fields
-    that row creates.
+    Each row is one sample of the reference library's ``update``, for one
+    output.  Every field activated above ``W_UPDATE`` updates its means, its
+    PLS regression, its metric (``update_D``) and maybe its number of
+    projections, and its forgetting factors anneal.  Then a new field is
+    made when none is activated above ``w_gen``, or one of the two most
+    active is pruned when both exceed ``w_prune``.  A new field takes the
+    metric ``row_D[row]`` when ``row_D`` has rows (else it is empty).
 
-    ``yp_out[row]`` receives the prediction made while updating.  Stops
-    early when the store is full (a row may add one field) and returns the
-    index of the first row not processed.
+    ``yp_out[row]`` receives the weighted prediction of the trusted fields
+    made while updating.  Stops early when the store is full (a row may add
+    one field) and returns the index of the first row not processed.
+
+    The per-sample step is written out in the loop rather than inlined from
+    a function of its own: numba inlines by copying a function's IR, at a
+    cost that grows with the square of its size, and the step holds every
+    per-field helper (13 s against 21 s to compile for 6 inputs, cold
+    cache).  A step compiled apart and called per sample ran 6 % slower.
     """
+    n_in = len(dims)
     n = X.shape[0]
     capacity = nreg.shape[0]
-    scratch = scratch_views(mats, vecs, xres)
+    dwdM, dJdM, ddwdMdM, ddJ2dMdM, e_cv, ps, pse, dx, xmz, s, xu, xres = scratch_views(mats, vecs, xres)
+    diag_only = par[DIAG_ONLY] != 0.0
+    kernel = int(par[KERNEL])
+    tau = par[TAU_LAMBDA]
+    lam_inf = par[FINAL_LAMBDA] * (1.0 - tau)
+    q_upd = q_limit(W_UPDATE, kernel)
     for row in range(start, n):
         if count[N_RFS] >= capacity:
             return row
-        yp_out[row] = step(dims, X[row], y[row], mat, pvec, proj, vec, scal, nreg, count, par, init, scratch, row_D, row)
+        x = X[row]
+        yr = y[row]
+        # the two most active fields, tracked by distance (w decreases with q)
+        q_max = np.inf
+        q_sec = np.inf
+        i_max = -1
+        i_sec = -1
+        yp = 0.0
+        sum_w = 0.0
+        for k in range(count[N_RFS]):
+            # the distance is computed here rather than by mahalanobis(): numba
+            # adds reference counting around each inlined call taking arrays,
+            # which doubled the cost of this scan over all fields
+            q = 0.0
+            if diag_only:
+                for i in range(n_in):
+                    d = x[i] - vec[k, C, i]
+                    q += mat[k, D, i, i] * d * d
+            else:
+                for i in range(n_in):
+                    acc = 0.0
+                    for j in range(n_in):
+                        acc += mat[k, D, i, j] * (x[j] - vec[k, C, j])
+                    q += (x[i] - vec[k, C, i]) * acc
+            i_max, q_max, i_sec, q_sec = top_two(k, q, i_max, q_max, i_sec, q_sec)
+            if q >= q_upd:
+                scal[k, W] = 0.0
+                continue
+            w, w_dq, w_dqdq = activation(q, kernel)
+            if w <= W_UPDATE:
+                scal[k, W] = 0.0
+                continue
+            scal[k, W] = w
+            ymz = update_means(n_in, k, x, yr, w, vec, proj, scal, xmz)
+            yk, e_cv_k, e_k = update_regression(n_in, k, xmz, ymz, w, pvec, proj, scal, nreg, xres, e_cv, s, xu)
+            if scal[k, TRUST] != 0.0:
+                yp += w * yk
+                sum_w += w
+            if par[UPDATE_D] != 0.0:
+                update_metric(n_in, k, x, w, w_dq, w_dqdq, e_cv_k, e_k, mat, vec, proj, scal, nreg, par,
+                              dwdM, dJdM, ddwdMdM, ddJ2dMdM, ps, pse, dx)
+            maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in)
+            for j in range(nreg[k]):
+                proj[k, N_DATA, j] = proj[k, N_DATA, j] * proj[k, LAM, j] + 1.0
+                proj[k, LAM, j] = tau * proj[k, LAM, j] + lam_inf
+        w_max = activation(q_max, kernel)[0] if i_max >= 0 else 0.0
+        w_sec = activation(q_sec, kernel)[0] if i_sec >= 0 else 0.0
+        if w_max <= par[W_GEN]:
+            template = i_max if (w_max > 0.1 * par[W_GEN] and scal[i_max, TRUST] != 0.0) else -1
+            k_new = count[N_RFS]
+            init_rf(n_in, k_new, x, yr, template, init, mat, pvec, proj, vec, scal, nreg, par, row_D, row)
+            count[N_RFS] = k_new + 1
+        elif w_sec > par[W_PRUNE]:
+            prune(n_in, i_max, i_sec, mat, pvec, proj, vec, scal, nreg, count)
+        yp_out[row] = yp / sum_w if sum_w > 0.0 else 0.0
     return n
 
 
