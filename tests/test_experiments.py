@@ -168,3 +168,20 @@ def test_every_task_runs_with_one_blas_thread_whatever_the_workers(tmp_path):
         records = runner.run_tasks("blas", blas_threads_run, SETTINGS[:2], 1, tmp_path / str(n_jobs), n_jobs=n_jobs,
                                    progress=False)
         assert all(r["result"]["threads"] in ([1], []) for r in records)
+
+
+def test_run_experiments_schedules_several_experiments_at_once(tmp_path, monkeypatch):
+    import lwprfq.experiments as experiments
+
+    calls = []
+    real = experiments.run_groups
+    monkeypatch.setattr(experiments, "run_groups", lambda groups, *a, **k: calls.append(groups) or real(groups, *a, **k))
+    toy = runner.experiment(lambda: [runner.Group("toy", toy_run, tuple(SETTINGS), 2)])
+    other = runner.experiment(lambda: [runner.Group("other", toy_run, tuple(SETTINGS[:1]), 1)])
+    monkeypatch.setattr(experiments, "EXPERIMENTS", {"toy": toy, "other": other})
+    records = experiments.run_experiments(["other", "toy"], n_jobs=1, results_dir=tmp_path, progress=False)
+    assert len(calls) == 1 and [g.experiment for g in calls[0]] == ["other", "toy"]  # one schedule
+    assert [r["experiment"] for r in records] == ["other"] + ["toy"] * 6
+    assert [r["result"] for r in toy(results_dir=tmp_path, n_jobs=1, progress=False)] == [r["result"] for r in records[1:]]
+    with pytest.raises(ValueError, match="unknown experiment"):
+        experiments.run_experiments(["toy", "tabel2"], results_dir=tmp_path)

@@ -5,7 +5,7 @@ from importlib.util import find_spec
 from . import baselines, beyond, sensitivity
 from .paper import d_heuristic, mountain_car, table1, table2
 from .relevance import relevance_learning_D
-from .runner import run_tasks, seed_sequence, setting_key
+from .runner import run_groups, run_tasks, seed_sequence, setting_key
 
 EXPERIMENTS = {
     "table1": table1,
@@ -24,4 +24,22 @@ EXPERIMENTS = {
 if find_spec("gymnasium") is not None:  # the problems beyond the paper need the [gym] extra
     EXPERIMENTS |= {"acrobot": beyond.acrobot, "mountain_car_versions": beyond.mountain_car_versions}
 
-__all__ = ["EXPERIMENTS", "baselines", "beyond", "sensitivity", "d_heuristic", "mountain_car", "relevance_learning_D", "run_tasks", "seed_sequence", "setting_key", "table1", "table2"]
+
+def run_experiments(names, n_jobs: int = 2, results_dir=None, **kwargs) -> list[dict]:
+    """Compute the missing records of the experiments ``names`` (keys of :data:`EXPERIMENTS`) in one schedule.
+
+    The tasks of all of them go to the workers longest first (see
+    :func:`~lwprfq.experiments.runner.run_groups`, which takes ``kwargs``),
+    so that a long run of one experiment overlaps the short runs of another
+    instead of finishing alone.  A notebook calls this first for everything
+    it reads; its cells then load the records.  Returns the records, in the
+    order of ``names``.
+    """
+    names = [names] if isinstance(names, str) else list(names)
+    unknown = [name for name in names if name not in EXPERIMENTS]
+    if unknown:
+        raise ValueError(f"unknown experiment(s) {unknown}; known: {sorted(EXPERIMENTS)}")
+    return run_groups([g for name in names for g in EXPERIMENTS[name].groups()], results_dir, n_jobs, **kwargs)
+
+
+__all__ = ["EXPERIMENTS", "baselines", "beyond", "sensitivity", "d_heuristic", "mountain_car", "relevance_learning_D", "run_experiments", "run_groups", "run_tasks", "seed_sequence", "setting_key", "table1", "table2"]
