@@ -597,8 +597,10 @@ def update_rows(dims, X, y, start, mat, pvec, proj, vec, scal, nreg, count, par,
     The per-sample step is written out in the loop rather than inlined from
     a function of its own: numba inlines by copying a function's IR, at a
     cost that grows with the square of its size, and the step holds every
-    per-field helper (13 s against 21 s to compile for 6 inputs, cold
-    cache).  A step compiled apart and called per sample ran 6 % slower.
+    per-field helper.  Written out, this compiles in 8.5 s for 2 inputs
+    and 14 s for 6, against 15-16 s and 16-21 s (cold cache).  A step
+    compiled apart and called per sample compiled as fast but ran 5 %
+    slower.
     """
     n_in = len(dims)
     n = X.shape[0]
