@@ -29,10 +29,10 @@ def main(argv=None) -> int:
         if args.sample is not None and not args.check:
             parser.error("--sample goes with --check")
         if args.check:
-            return _check(EXPERIMENTS, names, args)
+            return _check(names, args)
         if args.fresh:
             _require_fresh_folder(parser, args.results)
-        print(_reproduce(EXPERIMENTS, names, args.n_jobs, args.results, args.recompute_stale), flush=True)
+        print(_reproduce(names, args.n_jobs, args.results, args.recompute_stale), flush=True)
     try:
         return _figures(EXPERIMENTS, args.results, args.out)
     except RecordError as err:
@@ -93,16 +93,11 @@ def _require_fresh_folder(parser, results) -> None:
         parser.error(f"--fresh needs a new or empty folder; {results} already holds records")
 
 
-def _groups(experiments, names) -> list:
-    """The task groups of the named experiments, in order."""
-    return [g for name in names for g in experiments[name].groups()]
-
-
-def _reproduce(experiments, names, n_jobs, results_dir, recompute_stale=False) -> str:
+def _reproduce(names, n_jobs, results_dir, recompute_stale=False) -> str:
     """Run the named experiments' tasks in one schedule; the summary of what it found and what it cost."""
-    from .experiments.runner import run_groups
+    from .experiments import experiment_groups, run_groups
 
-    groups = _groups(experiments, names)
+    groups = experiment_groups(names)
     stats = {}
     run_groups(groups, results_dir, n_jobs, stats=stats, recompute_stale=recompute_stale, announce=True)
     wall = stats.pop("wall")
@@ -119,10 +114,11 @@ def _reproduce(experiments, names, n_jobs, results_dir, recompute_stale=False) -
     return "\n".join(rows)
 
 
-def _check(experiments, names, args) -> int:
+def _check(names, args) -> int:
+    from .experiments import experiment_groups
     from .experiments.audit import check
 
-    groups = _groups(experiments, names)
+    groups = experiment_groups(names)
     report = check(groups, args.results, args.sample, args.n_jobs)
     print("\n".join(report.lines()), flush=True)
     return 0 if report.ok else 1

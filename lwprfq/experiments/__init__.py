@@ -35,11 +35,19 @@ def run_experiments(names, n_jobs: int = 2, results_dir=None, **kwargs) -> list[
     it reads; its cells then load the records.  Returns the records, in the
     order of ``names``.
     """
+    return run_groups(experiment_groups(names), results_dir, n_jobs, **kwargs)
+
+
+def experiment_groups(names) -> list:
+    """The task groups of the experiments ``names`` (a key of :data:`EXPERIMENTS` or a list of them), in order.
+
+    Raises ``ValueError`` naming any name that is not an experiment.
+    """
     names = [names] if isinstance(names, str) else list(names)
     unknown = [name for name in names if name not in EXPERIMENTS]
     if unknown:
         raise ValueError(f"unknown experiment(s) {unknown}; known: {sorted(EXPERIMENTS)}")
-    return run_groups([g for name in names for g in EXPERIMENTS[name].groups()], results_dir, n_jobs, **kwargs)
+    return [g for name in names for g in EXPERIMENTS[name].groups()]
 
 
-__all__ = ["EXPERIMENTS", "baselines", "beyond", "sensitivity", "d_heuristic", "mountain_car", "relevance_learning_D", "run_experiments", "run_groups", "run_tasks", "seed_sequence", "setting_key", "table1", "table2"]
+__all__ = ["EXPERIMENTS", "baselines", "experiment_groups", "beyond", "sensitivity", "d_heuristic", "mountain_car", "relevance_learning_D", "run_experiments", "run_groups", "run_tasks", "seed_sequence", "setting_key", "table1", "table2"]
