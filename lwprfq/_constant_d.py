@@ -7,7 +7,8 @@ iteration: none of these depends on the targets (section IV of the paper:
 local regressions do.  :class:`ConstantDPlan` therefore records once, in a
 pass over the inputs, when each field is born (and from which template),
 when it is pruned, and which samples update it with which activation.  Each
-iteration then replays the regressions field by field: every field's state
+iteration then replays the regressions field by field, four fields at a
+time in the vector lanes of :mod:`lwprfq.lwpr._lanes`: each field's state
 stays in cache while it runs through its own samples, instead of thousands
 of fields being visited for every sample.  The running means of x in each
 field do not depend on the targets either: they are computed once per plan
@@ -27,6 +28,7 @@ import numpy as np
 from .lwpr import LWPR
 from .lwpr.model import is_plain
 from .lwpr import _kernels as K
+from .lwpr import _lanes as V
 from .lwpr import _layout as L
 
 
@@ -73,12 +75,11 @@ class ConstantDPlan:
         model = self.factory(self.X.shape[1])
         model._reset(self.X.shape[1], 1)
         store = model.stores_[0]
-        store.reserve(self.n_final + 1)  # one spare slot for fields that get pruned
-        scratch = model._ensure_checked()["scratch"]
+        store.reserve(self.n_final + V.LANES)  # a spare slot per lane for fields that get pruned
         snaps = (np.empty(self.n_fields, dtype=np.int64), np.empty(self.n_fields))
-        _replay(K.dims(self.X.shape[1]), self.X, y, self.birth, self.template, self.final_slot, self.upd_start, self.upd_sample,
-                self.upd_w, *self.means, self.child_start, self.children, *snaps, *store.arrays(), self.par, self.init,
-                *scratch, self.row_D)
+        _replay(K.dims(self.X.shape[1]), self.X, y, self.birth, self.template, self.final_slot, self.upd_start,
+                self.upd_sample, self.upd_w, *self.means, self.child_start, self.children, *snaps, *store.arrays(),
+                self.par, self.init, self.row_D, *_lane_scratch(self.n_fields, self.X.shape[1]))
         store.count[L.N_RFS] = self.n_final
         store.count[L.N_PRUNED] = self.n_pruned
         model.n_data_ = self.X.shape[0]
@@ -236,72 +237,157 @@ def _grown(a):
     return b
 
 
+# How far past the oldest field not yet started the replay looks for one
+# that can start (whose template has passed its birth).
+WINDOW = 64
+
+
+def _lane_scratch(n_fields: int, n_in: int) -> tuple:
+    """The work arrays of :func:`_replay` (which cannot allocate)."""
+    lanes = np.zeros((5, V.LANES), dtype=np.int64)  # field, slot, next update, next child, projections
+    return (lanes, np.zeros(V.buffer_rows(n_in) * V.LANES), np.zeros(n_fields, dtype=np.bool_),
+            np.zeros(n_fields, dtype=np.bool_))
+
+
 @K.jit_no_refcount
 def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, upd_xmz, upd_swl, upd_inv, mean_x, var_x,
-            child_start, children, snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres,
-            row_D):
-    """Every field's regressions, field after field, in order of birth.
+            child_start, children, snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par, init, row_D, lanes,
+            buf, ready, started):
+    """Every field's regressions, in the LANES lanes of :mod:`lwprfq.lwpr._lanes`.
 
-    A field born from a template starts from the template's number of
-    projections and offset as they were at its birth; those snapshots are
-    taken while the template is replayed (templates are always older).
+    A field's updates run in sample order, one per step of its lane.
+    Fields are independent, except that a field born from a template starts
+    from the template's number of projections and offset as they were at
+    its birth: those snapshots are taken while the template is replayed
+    (templates are older), and a field enters a lane only once its
+    snapshot is taken.  Free lanes take the oldest fields that can start.
     """
     n_ids = birth.shape[0]
-    n = X.shape[0]
     n_in = len(dims)
-    tau = par[L.TAU_LAMBDA]
-    lam_inf = par[L.FINAL_LAMBDA] * (1.0 - tau)
-    spare = nreg.shape[0] - 1
-    e_cv, s, xu = vecs[0], vecs[5], vecs[6]
+    field, slot, nxt, child, nr = lanes[0], lanes[1], lanes[2], lanes[3], lanes[4]
     for f in range(n_ids):
-        k = final_slot[f] if final_slot[f] >= 0 else spare
-        b = birth[f]
-        t = template[f]
-        x0 = X[b]
-        if t < 0:
-            K.init_rf(n_in, k, x0, y[b], -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
-        else:
-            # init_rf with a template copies its metric (init_D here; row_D[b]
-            # overrides both), its number of projections and its offset at birth
-            K.init_rf(n_in, k, x0, 0.0, -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
-            nr = snap_nreg[f]
-            scal[k, L.BETA0] = snap_beta0[f]
-            for j in range(nr):
-                proj[k, L.SS2, j] = par[L.INIT_S2]
-                pvec[k, L.U, j, j] = 1.0
-                pvec[k, L.P, j, j] = 1.0
-                proj[k, L.SUM_W, j] = 1e-10
-                proj[k, L.N_DATA, j] = 1e-10
-                proj[k, L.LAM, j] = par[L.INIT_LAMBDA]
-            nreg[k] = nr
-        c = child_start[f]
-        c_end = child_start[f + 1]
-        for e in range(upd_start[f], upd_start[f + 1]):
-            row = upd_sample[e]
-            while c < c_end and birth[children[c]] < row:
-                snap_nreg[children[c]] = nreg[k]
-                snap_beta0[children[c]] = scal[k, L.BETA0]
-                c += 1
-            w = upd_w[e]
-            scal[k, L.W] = w
-            # update_means, with its target-independent terms from _means
-            beta0 = (upd_swl[e] * scal[k, L.BETA0] + w * y[row]) * upd_inv[e]
-            scal[k, L.BETA0] = beta0
-            K.update_regression(n_in, k, upd_xmz[e], y[row] - beta0, w, pvec, proj, scal, nreg, xres, e_cv, s, xu)
-            K.maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in)
-            for j in range(nreg[k]):
-                proj[k, L.N_DATA, j] = proj[k, L.N_DATA, j] * proj[k, L.LAM, j] + 1.0
-                proj[k, L.LAM, j] = tau * proj[k, L.LAM, j] + lam_inf
-        for i in range(n_in):
-            vec[k, L.MEAN_X, i] = mean_x[f, i]
-            vec[k, L.VAR_X, i] = var_x[f, i]
-        while c < c_end:
-            snap_nreg[children[c]] = nreg[k]
-            snap_beta0[children[c]] = scal[k, L.BETA0]
-            c += 1
-        # the activation of the last sample, as the sample-by-sample loop leaves it
-        last = upd_start[f + 1] - 1
-        scal[k, L.W] = upd_w[last] if last >= upd_start[f] and upd_sample[last] == n - 1 else 0.0
+        ready[f] = template[f] < 0
+        started[f] = False
+    for l in range(V.LANES):
+        field[l] = -1
+        nr[l] = 1
+    first = 0  # every field before this one has started
+    while True:
+        for l in range(V.LANES):
+            while field[l] < 0:
+                first, f = _next_field(first, started, ready)
+                if f < 0:
+                    break
+                started[f] = True
+                k = final_slot[f] if final_slot[f] >= 0 else nreg.shape[0] - 1 - l  # a spare slot per lane
+                _start_field(dims, f, k, X, y, birth, template, snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg,
+                             par, init, row_D)
+                V.load(n_in, k, l, buf, pvec, proj, scal)
+                field[l], slot[l], nxt[l], child[l], nr[l] = f, k, upd_start[f], child_start[f], nreg[k]
+                if nxt[l] == upd_start[f + 1]:  # a field no sample updates
+                    _finish_field(n_in, l, X.shape[0], lanes, upd_start, upd_sample, upd_w, mean_x, var_x, child_start,
+                                  children, snap_nreg, snap_beta0, pvec, proj, vec, scal, nreg, ready, buf)
+        active = (field[0] >= 0, field[1] >= 0, field[2] >= 0, field[3] >= 0)
+        if not (active[0] or active[1] or active[2] or active[3]):
+            return
+        for l in range(V.LANES):
+            if active[l]:
+                child[l] = _snapshots(n_in, l, child[l], child_start[field[l] + 1], upd_sample[nxt[l]], birth, children,
+                                      snap_nreg, snap_beta0, nr, ready, buf)
+        # an idle lane computes on update 0, and nothing of it is kept
+        e = (nxt[0] if active[0] else 0, nxt[1] if active[1] else 0, nxt[2] if active[2] else 0,
+             nxt[3] if active[3] else 0)
+        _step(dims, e, nr, active, y, upd_sample, upd_w, upd_xmz, upd_swl, upd_inv, buf, par)
+        for l in range(V.LANES):
+            if active[l]:
+                nxt[l] += 1
+                if nxt[l] == upd_start[field[l] + 1]:
+                    _finish_field(n_in, l, X.shape[0], lanes, upd_start, upd_sample, upd_w, mean_x, var_x, child_start,
+                                  children, snap_nreg, snap_beta0, pvec, proj, vec, scal, nreg, ready, buf)
+
+
+@V.inline
+def _next_field(first, started, ready):
+    """(the oldest field not started, the oldest that can start within WINDOW of it or -1)."""
+    n_ids = started.shape[0]
+    while first < n_ids and started[first]:
+        first += 1
+    for f in range(first, min(n_ids, first + WINDOW)):
+        if ready[f] and not started[f]:
+            return first, f
+    return first, -1
+
+
+@V.inline
+def _step(dims, e, nr, active, y, upd_sample, upd_w, upd_xmz, upd_swl, upd_inv, buf, par):
+    """Update e[l] of the field in each lane l: LWPR's update, less what _means computed."""
+    n_in = len(dims)
+    w = V.pack(upd_w[e[0]], upd_w[e[1]], upd_w[e[2]], upd_w[e[3]])
+    y_e = V.pack(y[upd_sample[e[0]]], y[upd_sample[e[1]]], y[upd_sample[e[2]]], y[upd_sample[e[3]]])
+    # update_means for the offset, with its target-independent terms from _means
+    r = V.row_scal(n_in, L.BETA0)
+    swl = V.pack(upd_swl[e[0]], upd_swl[e[1]], upd_swl[e[2]], upd_swl[e[3]])
+    inv = V.pack(upd_inv[e[0]], upd_inv[e[1]], upd_inv[e[2]], upd_inv[e[3]])
+    beta0 = V.mul(V.add(V.mul(swl, V.ld(buf, r)), V.mul(w, y_e)), inv)
+    V.st(buf, r, beta0)
+    V.update(dims, nr, active, upd_xmz, e, V.sub(y_e, beta0), w, buf, par)
+
+
+@K.jit_no_refcount
+def _start_field(dims, f, k, X, y, birth, template, snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, par, init,
+                 row_D):
+    """Field f as it is born, in slot k of the store (compiled apart, like :func:`lwprfq.lwpr._lanes.update`)."""
+    n_in = len(dims)
+    b = birth[f]
+    if template[f] < 0:
+        K.init_rf(n_in, k, X[b], y[b], -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
+        return
+    # init_rf with a template copies its metric (init_D here; row_D[b]
+    # overrides both), its number of projections and its offset at birth
+    K.init_rf(n_in, k, X[b], 0.0, -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
+    nr = snap_nreg[f]
+    scal[k, L.BETA0] = snap_beta0[f]
+    for j in range(nr):
+        proj[k, L.SS2, j] = par[L.INIT_S2]
+        pvec[k, L.U, j, j] = 1.0
+        pvec[k, L.P, j, j] = 1.0
+        proj[k, L.SUM_W, j] = 1e-10
+        proj[k, L.N_DATA, j] = 1e-10
+        proj[k, L.LAM, j] = par[L.INIT_LAMBDA]
+    nreg[k] = nr
+
+
+@V.inline
+def _snapshots(n_in, l, c, c_end, row, birth, children, snap_nreg, snap_beta0, nr, ready, buf):
+    """The field in lane l as its children born before ``row`` start from it; returns the next child."""
+    while c < c_end and birth[children[c]] < row:
+        snap_nreg[children[c]] = nr[l]
+        snap_beta0[children[c]] = buf[V.row_scal(n_in, L.BETA0) * V.LANES + l]
+        ready[children[c]] = True
+        c += 1
+    return c
+
+
+@V.inline
+def _finish_field(n_in, l, n, lanes, upd_start, upd_sample, upd_w, mean_x, var_x, child_start, children, snap_nreg,
+                  snap_beta0, pvec, proj, vec, scal, nreg, ready, buf):
+    """Lane l's field back into the store, with its means from _means; the lane is then free."""
+    field, slot, child, nr = lanes[0], lanes[1], lanes[3], lanes[4]
+    f = field[l]
+    k = slot[l]
+    V.store(n_in, k, l, buf, pvec, proj, scal)
+    nreg[k] = nr[l]
+    for i in range(n_in):
+        vec[k, L.MEAN_X, i] = mean_x[f, i]
+        vec[k, L.VAR_X, i] = var_x[f, i]
+    for c in range(child[l], child_start[f + 1]):
+        snap_nreg[children[c]] = nr[l]
+        snap_beta0[children[c]] = scal[k, L.BETA0]
+        ready[children[c]] = True
+    # the activation of the last sample, as the sample-by-sample loop leaves it
+    last = upd_start[f + 1] - 1
+    scal[k, L.W] = upd_w[last] if last >= upd_start[f] and upd_sample[last] == n - 1 else 0.0
+    field[l] = -1
 
 
 @K.jit

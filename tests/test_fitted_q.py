@@ -155,6 +155,24 @@ def test_cached_structure_handles_templates_and_pruning():
         ConstantDPlan(LWPRRegressor(update_D=True), X)
 
 
+def test_cached_structure_replays_fields_with_different_projection_counts():
+    # the replay updates four fields at once in vector lanes (lwprfq.lwpr._lanes);
+    # here fields add PLS projections at different times, so lanes hold fields
+    # with 2 and 3 projections side by side and take the masked stores
+    from lwprfq._constant_d import ConstantDPlan
+
+    rng = np.random.default_rng(4)
+    X = rng.standard_normal((6000, 3)) * np.array([1.0, 0.3, 0.1])
+    y = X @ np.array([1.0, 5.0, 20.0]) + np.sin(X[:, 0]) + 0.01 * rng.standard_normal(6000)
+    factory = LWPRRegressor(d=1.0, w_gen=0.2, options={"w_prune": 0.7})
+    plan = ConstantDPlan(factory, X)
+    model, fresh = plan.fit(y), factory(3).fit(X, y)
+    store = model.stores_[0]
+    assert set(store.nreg[:store.n_rfs]) == {2, 3} and (plan.template >= 0).any()
+    assert model == fresh
+    assert np.array_equal(plan.prediction_cache(X[:300]).predict(model), fresh.predict(X[:300]))
+
+
 def test_cached_structure_with_per_row_metrics():
     from lwprfq._constant_d import ConstantDPlan
 
