@@ -17,6 +17,11 @@ direction too short to normalise), both sides are computed and a select
 keeps the branch's result; a lane never stores into a projection it does
 not have.  A discarded side may divide by zero: vector division gives inf
 there, never an exception.
+
+:func:`update` is compiled apart and linked into its callers' cached code;
+numba's on-disk cache does not notice when a callee changes, so after
+editing this module clear ``lwprfq/__pycache__`` (or set
+``NUMBA_CACHE_DIR``) before measuring or testing.
 """
 
 from __future__ import annotations
@@ -161,18 +166,25 @@ def update(dims, nr, active, xmz, rows, ymz, w, buf, par):
     number of inputs is ``len(dims)``, a compile-time constant.
     """
     n = len(dims)
-    lo = n
-    hi = 0
-    for l in range(LANES):
-        if active[l]:
-            lo = min(lo, nr[l])
-            hi = max(hi, nr[l])
+    lo, hi = _span(n, nr, active)
     for i in range(n):
         st(buf, row_xres(n, 0, i), pack(xmz[rows[0], i], xmz[rows[1], i], xmz[rows[2], i], xmz[rows[3], i]))
         st(buf, row_work(n, 0, i), pack(xmz[rows[0], i], xmz[rows[1], i], xmz[rows[2], i], xmz[rows[3], i]))
     _regression(n, lo, hi, nr, ymz, w, buf)
     _maybe_add_projections(n, lo, hi, nr, active, buf, par)
     _count(n, nr, active, buf, par)
+
+
+@inline
+def _span(n, nr, active):
+    """The fewest and the most projections of the active lanes' fields."""
+    lo = n
+    hi = 0
+    for l in range(LANES):
+        if active[l]:
+            lo = min(lo, nr[l])
+            hi = max(hi, nr[l])
+    return lo, hi
 
 
 @inline
@@ -321,12 +333,7 @@ def _count(n, nr, active, buf, par):
     """Each projection's sample count and forgetting factor after the update."""
     tau = par[L.TAU_LAMBDA]
     lam_inf = par[L.FINAL_LAMBDA] * (1.0 - tau)
-    lo = n
-    hi = 0
-    for l in range(LANES):
-        if active[l]:
-            lo = min(lo, nr[l])
-            hi = max(hi, nr[l])
+    lo, hi = _span(n, nr, active)
     for j in range(hi):
         full = j < lo
         m = below(j, nr)

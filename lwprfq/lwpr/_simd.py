@@ -92,14 +92,19 @@ def store(typingctx, buf, row, v):
     return types.void(buf, types.intp, f64x4), codegen
 
 
+def _build(builder, vector_type, values):
+    """The LLVM vector of the given lane values."""
+    v = ir.Constant(vector_type, ir.Undefined)
+    for i, x in enumerate(values):
+        v = builder.insert_element(v, x, ir.Constant(ir.IntType(32), i))
+    return v
+
+
 @intrinsic
 def pack(typingctx, a, b, c, d):
     """The vector (a, b, c, d)."""
     def codegen(context, builder, sig, args):
-        v = ir.Constant(_VEC, ir.Undefined)
-        for i, x in enumerate(args):
-            v = builder.insert_element(v, x, ir.Constant(ir.IntType(32), i))
-        return v
+        return _build(builder, _VEC, args)
 
     return f64x4(types.float64, types.float64, types.float64, types.float64), codegen
 
@@ -108,10 +113,7 @@ def pack(typingctx, a, b, c, d):
 def splat(typingctx, x):
     """The vector (x, x, x, x)."""
     def codegen(context, builder, sig, args):
-        v = ir.Constant(_VEC, ir.Undefined)
-        for i in range(WIDTH):
-            v = builder.insert_element(v, args[0], ir.Constant(ir.IntType(32), i))
-        return v
+        return _build(builder, _VEC, [args[0]] * WIDTH)
 
     return f64x4(types.float64), codegen
 
@@ -136,10 +138,7 @@ def lane(typingctx, v, i):
 def mask(typingctx, a, b, c, d):
     """The mask (a, b, c, d) of four booleans."""
     def codegen(context, builder, sig, args):
-        m = ir.Constant(_MASK, ir.Undefined)
-        for i, x in enumerate(args):
-            m = builder.insert_element(m, x, ir.Constant(ir.IntType(32), i))
-        return m
+        return _build(builder, _MASK, args)
 
     return b1x4(types.boolean, types.boolean, types.boolean, types.boolean), codegen
 
@@ -203,28 +202,24 @@ def select(typingctx, m, a, b):
     return f64x4(b1x4, f64x4, f64x4), codegen
 
 
-@intrinsic
-def both(typingctx, m1, m2):
-    """Lane-wise m1 and m2."""
-    if m1 != b1x4 or m2 != b1x4:
-        return None
+def _mask_binary(name, op, doc):
+    @intrinsic
+    def f(typingctx, m1, m2):
+        if m1 != b1x4 or m2 != b1x4:
+            return None
 
-    def codegen(context, builder, sig, args):
-        return builder.and_(args[0], args[1])
+        def codegen(context, builder, sig, args):
+            return getattr(builder, op)(args[0], args[1])
 
-    return b1x4(b1x4, b1x4), codegen
+        return b1x4(b1x4, b1x4), codegen
+
+    f.__name__ = f.__qualname__ = name
+    f.__doc__ = doc
+    return f
 
 
-@intrinsic
-def either(typingctx, m1, m2):
-    """Lane-wise m1 or m2."""
-    if m1 != b1x4 or m2 != b1x4:
-        return None
-
-    def codegen(context, builder, sig, args):
-        return builder.or_(args[0], args[1])
-
-    return b1x4(b1x4, b1x4), codegen
+both = _mask_binary("both", "and_", "Lane-wise m1 and m2.")
+either = _mask_binary("either", "or_", "Lane-wise m1 or m2.")
 
 
 @intrinsic
