@@ -285,8 +285,8 @@ def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_
                 V.load(n_in, k, l, buf, pvec, proj, scal)
                 field[l], slot[l], nxt[l], child[l], nr[l] = f, k, upd_start[f], child_start[f], nreg[k]
                 if nxt[l] == upd_start[f + 1]:  # a field no sample updates
-                    _finish_field(n_in, l, X.shape[0], lanes, upd_start, upd_sample, upd_w, mean_x, var_x, child_start,
-                                  children, snap_nreg, snap_beta0, pvec, proj, vec, scal, nreg, ready, buf)
+                    _finish_field(n_in, l, X.shape[0], lanes, upd_start, upd_sample, upd_w, mean_x, var_x, birth,
+                                  child_start, children, snap_nreg, snap_beta0, pvec, proj, vec, scal, nreg, ready, buf)
         active = (field[0] >= 0, field[1] >= 0, field[2] >= 0, field[3] >= 0)
         if not (active[0] or active[1] or active[2] or active[3]):
             return
@@ -302,8 +302,8 @@ def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_
             if active[l]:
                 nxt[l] += 1
                 if nxt[l] == upd_start[field[l] + 1]:
-                    _finish_field(n_in, l, X.shape[0], lanes, upd_start, upd_sample, upd_w, mean_x, var_x, child_start,
-                                  children, snap_nreg, snap_beta0, pvec, proj, vec, scal, nreg, ready, buf)
+                    _finish_field(n_in, l, X.shape[0], lanes, upd_start, upd_sample, upd_w, mean_x, var_x, birth,
+                                  child_start, children, snap_nreg, snap_beta0, pvec, proj, vec, scal, nreg, ready, buf)
 
 
 @V.inline
@@ -369,21 +369,19 @@ def _snapshots(n_in, l, c, c_end, row, birth, children, snap_nreg, snap_beta0, n
 
 
 @V.inline
-def _finish_field(n_in, l, n, lanes, upd_start, upd_sample, upd_w, mean_x, var_x, child_start, children, snap_nreg,
-                  snap_beta0, pvec, proj, vec, scal, nreg, ready, buf):
+def _finish_field(n_in, l, n, lanes, upd_start, upd_sample, upd_w, mean_x, var_x, birth, child_start, children,
+                  snap_nreg, snap_beta0, pvec, proj, vec, scal, nreg, ready, buf):
     """Lane l's field back into the store, with its means from _means; the lane is then free."""
     field, slot, child, nr = lanes[0], lanes[1], lanes[3], lanes[4]
     f = field[l]
     k = slot[l]
+    # the children not snapshotted yet start from the field as it ends (all are born before row n)
+    _snapshots(n_in, l, child[l], child_start[f + 1], n, birth, children, snap_nreg, snap_beta0, nr, ready, buf)
     V.store(n_in, k, l, buf, pvec, proj, scal)
     nreg[k] = nr[l]
     for i in range(n_in):
         vec[k, L.MEAN_X, i] = mean_x[f, i]
         vec[k, L.VAR_X, i] = var_x[f, i]
-    for c in range(child[l], child_start[f + 1]):
-        snap_nreg[children[c]] = nr[l]
-        snap_beta0[children[c]] = scal[k, L.BETA0]
-        ready[children[c]] = True
     # the activation of the last sample, as the sample-by-sample loop leaves it
     last = upd_start[f + 1] - 1
     scal[k, L.W] = upd_w[last] if last >= upd_start[f] and upd_sample[last] == n - 1 else 0.0
