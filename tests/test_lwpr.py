@@ -269,6 +269,12 @@ for name, kw in {"diag": {}, "full_meta": {"diag_only": False, "meta": True}}.it
     p, c = m.predict(X[:40], return_conf=True)
     out[name] = {"n_rfs": m.n_rfs, "pred": p.tolist(), "conf": c.tolist(),
                  "D": m.receptive_fields().D.tolist(), "upd": m.update(X[0], float(y[0]))}
+# the constant-D replay of Fitted-Q (vector lanes when compiled)
+from lwprfq._constant_d import ConstantDPlan
+m = ConstantDPlan(lambda n: LWPR(n, init_D=20.0, w_gen=0.3, update_D=False), X).fit(y)
+p, c = m.predict(X[:40], return_conf=True)
+out["plan"] = {"n_rfs": m.n_rfs, "pred": p.tolist(), "conf": c.tolist(),
+               "D": m.receptive_fields().D.tolist(), "upd": m.update(X[0], float(y[0]))}
 json.dump(out, sys.stdout)
 """
     results = {}

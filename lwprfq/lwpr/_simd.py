@@ -10,13 +10,17 @@ reordering), so a kernel written with them computes in each lane what the
 scalar code computes, bit for bit.
 
 Only what :mod:`._lanes` needs is here.  Indices are not checked: callers
-pass rows inside the buffer.
+pass rows inside the buffer.  Under ``NUMBA_DISABLE_JIT=1`` the same names
+are plain Python on small numpy arrays, so the kernels that use them still
+run (slowly) as Python.
 """
 
 from __future__ import annotations
 
+import numpy as np
 from llvmlite import ir
 from numba import types
+from numba.core import config
 from numba.core import cgutils
 from numba.extending import intrinsic, models, register_model
 
@@ -237,3 +241,43 @@ def all_of(typingctx, m):
 
 __all__ = ["WIDTH", "f64x4", "b1x4", "load", "store", "pack", "splat", "lane", "mask", "add", "sub", "mul", "div",
            "sqrt", "gt", "select", "both", "either", "all_of"]
+
+
+if config.DISABLE_JIT:  # pragma: no cover - exercised in a subprocess by the tests
+    # Plain Python for debugging (NUMBA_DISABLE_JIT=1): a vector is a float64
+    # array of WIDTH and a mask a bool array, with the same IEEE arithmetic.
+    def load(buf, row):
+        return buf[WIDTH * row:WIDTH * row + WIDTH].copy()
+
+    def store(buf, row, v):
+        buf[WIDTH * row:WIDTH * row + WIDTH] = v
+
+    def pack(a, b, c, d):
+        return np.array([a, b, c, d], dtype=np.float64)
+
+    def splat(x):
+        return np.full(WIDTH, x, dtype=np.float64)
+
+    def lane(v, i):
+        return v[i]
+
+    def mask(a, b, c, d):
+        return np.array([a, b, c, d], dtype=np.bool_)
+
+    add, sub, mul = np.add, np.subtract, np.multiply
+    both, either = np.logical_and, np.logical_or
+    select = np.where
+
+    def div(a, b):
+        with np.errstate(divide="ignore", invalid="ignore"):  # lanes whose branch is not taken
+            return a / b
+
+    def sqrt(a):
+        with np.errstate(invalid="ignore"):
+            return np.sqrt(a)
+
+    def gt(a, b):
+        return a > b
+
+    def all_of(m):
+        return bool(m.all())
