@@ -161,15 +161,17 @@ def update(dims, nr, active, xmz, rows, ymz, w, buf, par):
 
     ``nr`` holds each lane's number of projections (updated when one is
     added); lane l's x minus its mean is ``xmz[rows[l]]``, its y minus its
-    mean and its activation are lane l of the vectors ``ymz`` and ``w``.  Lanes whose ``active`` is false compute on
-    whatever their rows hold and are never added a projection.  The
-    number of inputs is ``len(dims)``, a compile-time constant.
+    mean and its activation are lane l of the vectors ``ymz`` and ``w``.
+    Lanes whose ``active`` is false compute on whatever their rows hold and
+    are never added a projection.  The number of inputs is ``len(dims)``, a
+    compile-time constant.
     """
     n = len(dims)
     lo, hi = _span(n, nr, active)
     for i in range(n):
-        st(buf, row_xres(n, 0, i), pack(xmz[rows[0], i], xmz[rows[1], i], xmz[rows[2], i], xmz[rows[3], i]))
-        st(buf, row_work(n, 0, i), pack(xmz[rows[0], i], xmz[rows[1], i], xmz[rows[2], i], xmz[rows[3], i]))
+        x = pack(xmz[rows[0], i], xmz[rows[1], i], xmz[rows[2], i], xmz[rows[3], i])
+        st(buf, row_xres(n, 0, i), x)
+        st(buf, row_work(n, 0, i), x)
     _regression(n, lo, hi, nr, ymz, w, buf)
     _maybe_add_projections(n, lo, hi, nr, active, buf, par)
     _count(n, nr, active, buf, par)
@@ -230,12 +232,9 @@ def _regression(n, lo, hi, nr, ymz, w, buf):
             norm2 = add(norm2, mul(sxy, sxy))
         long_enough = both(m, gt(norm2, splat(1e-24)))
         inv_norm = div(splat(1.0), sqrt(norm2))
-        if all_of(long_enough):
-            for i in range(n):
-                st(buf, row_pvec(n, L.U, j, i), mul(ld(buf, row_pvec(n, L.SXY, j, i)), inv_norm))
-        else:
-            for i in range(n):
-                st_where(buf, row_pvec(n, L.U, j, i), long_enough, mul(ld(buf, row_pvec(n, L.SXY, j, i)), inv_norm))
+        all_long = all_of(long_enough)
+        for i in range(n):
+            put(buf, row_pvec(n, L.U, j, i), all_long, long_enough, mul(ld(buf, row_pvec(n, L.SXY, j, i)), inv_norm))
         sj = ld(buf, row_proj(n, L.S, j))
         wsj = mul(w, sj)
         ss2 = add(mul(lam, ld(buf, row_proj(n, L.SS2, j))), mul(sj, wsj))
@@ -274,20 +273,14 @@ def _regression(n, lo, hi, nr, ymz, w, buf):
     e = sub(ymz, ypred)
     n_data0 = ld(buf, row_proj(n, L.N_DATA, 0))
     forgetting = gt(mul(n_data0, sub(splat(1.0), ld(buf, row_proj(n, L.LAM, 0)))), splat(0.1))
+    all_forgetting = all_of(forgetting)
     r = row_scal(n, L.SUM_E2)
-    if all_of(forgetting):
-        st(buf, r, add(mul(ld(buf, r), lam_last), mul(mul(w, e), e)))
-        for j in range(hi):
-            r = row_proj(n, L.SUM_ECV2, j)
-            e_cv = ld(buf, row_work(n, 1, j))
-            put(buf, r, j < lo, below(j, nr), add(mul(ld(buf, r), ld(buf, row_proj(n, L.LAM, j))), mul(mul(w, e_cv), e_cv)))
-    else:
-        st_where(buf, r, forgetting, add(mul(ld(buf, r), lam_last), mul(mul(w, e), e)))
-        for j in range(hi):
-            r = row_proj(n, L.SUM_ECV2, j)
-            e_cv = ld(buf, row_work(n, 1, j))
-            st_where(buf, r, both(forgetting, below(j, nr)),
-                     add(mul(ld(buf, r), ld(buf, row_proj(n, L.LAM, j))), mul(mul(w, e_cv), e_cv)))
+    put(buf, r, all_forgetting, forgetting, add(mul(ld(buf, r), lam_last), mul(mul(w, e), e)))
+    for j in range(hi):
+        r = row_proj(n, L.SUM_ECV2, j)
+        e_cv = ld(buf, row_work(n, 1, j))
+        put(buf, r, all_forgetting and j < lo, both(forgetting, below(j, nr)),
+            add(mul(ld(buf, r), ld(buf, row_proj(n, L.LAM, j))), mul(mul(w, e_cv), e_cv)))
     trusted = gt(n_data0, splat(2.0 * n))
     put(buf, row_scal(n, L.TRUST), all_of(trusted), trusted, splat(1.0))
 
