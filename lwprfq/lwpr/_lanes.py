@@ -36,6 +36,12 @@ from ._simd import select as sel
 from ._simd import store as st
 
 inline = njit(cache=True, nogil=True, inline="always")
+# The one-line helpers called at every step (row numbers, masked stores) are
+# compiled apart instead, once for all dimensions, and LLVM inlines them
+# (the row numbers then fold to constants as before).  numba's inlining
+# would copy and retype their IR at each of some hundred call sites: 4-10 s
+# of every cold compile of the replay, at the same speed.
+small = njit(cache=True, nogil=True, _nrt=False)
 # update() is compiled apart and called: numba inlines by copying the
 # callee's IR, which for a function this size cost 6.5 of the 19 s of a
 # cold compile of the replay for 6 inputs.  A call per four updates costs
@@ -48,27 +54,27 @@ kernel = njit(cache=True, nogil=True, _nrt=False)
 # the store (see _layout), then work rows.
 
 
-@inline
+@small
 def row_pvec(n, f, j, i):
     return (f * n + j) * n + i
 
 
-@inline
+@small
 def row_proj(n, f, j):
     return L.N_PVEC * n * n + f * n + j
 
 
-@inline
+@small
 def row_scal(n, f):
     return L.N_PVEC * n * n + L.N_PROJ * n + f
 
 
-@inline
+@small
 def row_xres(n, j, i):
     return L.N_PVEC * n * n + L.N_PROJ * n + L.N_SCAL + j * n + i
 
 
-@inline
+@small
 def row_work(n, f, j):
     """Work vectors: 0 the projected remainder of x, 1 the residuals e_cv, 2 the new projections."""
     return L.N_PVEC * n * n + L.N_PROJ * n + L.N_SCAL + n * n + f * n + j
@@ -83,13 +89,13 @@ def buffer_rows(n: int) -> int:
 # Masked stores and per-lane reads
 
 
-@inline
+@small
 def st_where(buf, r, m, v):
     """Store v in the lanes where m holds; the others keep their value."""
     st(buf, r, sel(m, v, ld(buf, r)))
 
 
-@inline
+@small
 def put(buf, r, full, m, v):
     """Store v in every lane when ``full``, else in the lanes where m holds."""
     if full:
@@ -98,20 +104,20 @@ def put(buf, r, full, m, v):
         st_where(buf, r, m, v)
 
 
-@inline
+@small
 def below(j, nr):
     """Lanes whose field has more than j projections."""
     return mask(j < nr[0], j < nr[1], j < nr[2], j < nr[3])
 
 
-@inline
+@small
 def gather_proj(buf, n, f, nr, back):
     """proj[f, nr - back] of each lane's own field."""
     return pack(buf[row_proj(n, f, nr[0] - back) * LANES], buf[row_proj(n, f, nr[1] - back) * LANES + 1],
                 buf[row_proj(n, f, nr[2] - back) * LANES + 2], buf[row_proj(n, f, nr[3] - back) * LANES + 3])
 
 
-@inline
+@small
 def pick(buf, n, f, nr, back, uniform, hi):
     """proj[f, nr - back] of each lane's field; one vector load when all have ``hi`` projections."""
     if uniform:
