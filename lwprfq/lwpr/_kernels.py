@@ -869,7 +869,6 @@ def full_distance(n_in, x, t, centre, metric):
     return q
 
 
-@jit
 def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32,
                  screen, pvec, proj, scal, nreg, par, with_conf, out, conf):
     """Eq. (9) for every row of normalised X, with confidence bounds.
@@ -881,6 +880,11 @@ def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, cent
     Without bounds a loop of its own runs, free of their branches (1.2x
     faster); both give the same predictions.  That loop first tries the
     float32 screen of :func:`_predict_screened` on large diagonal models.
+
+    The choice between the three loops is made here, in Python, so that a
+    loop is compiled (per input dimension) only once it is used: compiled
+    together, a cold first prediction paid for the bounds' loop and the
+    screen whether or not they ran.
     """
     if with_conf:
         _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
