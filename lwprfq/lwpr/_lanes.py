@@ -18,7 +18,8 @@ keeps the branch's result; a lane never stores into a projection it does
 not have.  A discarded side may divide by zero: vector division gives inf
 there, never an exception.
 
-:func:`update` is compiled apart and linked into its callers' cached code;
+:func:`update` and the one-line helpers are compiled apart and linked into
+their callers' cached code (:mod:`lwprfq._constant_d` calls them too);
 numba's on-disk cache does not notice when a callee changes, so after
 editing this module clear ``lwprfq/__pycache__`` (or set
 ``NUMBA_CACHE_DIR``) before measuring or testing.
