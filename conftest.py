@@ -10,13 +10,16 @@ all notebooks go to one worker, in order, since later notebooks read the
 records earlier ones computed; the tests share the other.  The tests'
 single process (most of it numba compiling kernels) then overlaps the
 notebooks' experiments instead of leaving a core idle.  The workers
-inherit the results folder chosen here, before they start.
+inherit the results folder chosen here, before they start, and the
+OpenBLAS kernels that importing lwprfq pins (see ``lwprfq._openblas``).
 """
 
 import os
 import tempfile
 
 import pytest
+
+import lwprfq  # noqa: F401 -- pins OpenBLAS's kernels in the environment the workers and kernels inherit
 
 if not os.environ.get("LWPRFQ_RESULTS"):
     os.environ["LWPRFQ_RESULTS"] = tempfile.mkdtemp(prefix="lwprfq-results-")

@@ -5,6 +5,11 @@ Dynamic Programming": LWPR, the benchmark environments, Fitted-Q in its
 three variants, the paper's evaluation criteria and its experiments.
 """
 
+# Before anything loads numpy: the OpenBLAS kernels the records were made with (see _openblas).
+from ._openblas import pin_kernels
+
+pin_kernels()
+
 from ._version import __version__
 from .envs import InvertedPendulum, MountainCar, NoiseProblem, Product, pendulum_with_noise
 from .evaluation import average_length, bellman_residual, random_policy, steps_to_goal

@@ -26,6 +26,7 @@ per cent (the result differs from a full recomputation only in rounding).
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -85,11 +86,11 @@ class GaussianRBF:
         out = np.empty((S.shape[0], self.n_basis))
         out[:, 0] = 1.0
         if self.axes is None:
-            out[:, 1:] = np.exp(-0.5 * _scaled_sq_distances(S, self.centres, self.sigma))
+            out[:, 1:] = _gaussians(_scaled_sq_distances(S, self.centres, self.sigma))
             return out
         # the grid's Gaussians factorise: outer products of per-dimension factors, first axis slowest
-        factors = np.hstack([np.exp(-0.5 * ((S[:, j:j + 1] - axis[None, :]) / self.sigma[j]) ** 2)
-                             for j, axis in enumerate(self.axes)])
+        factors = _gaussians(np.hstack([((S[:, j:j + 1] - axis[None, :]) / self.sigma[j]) ** 2
+                                        for j, axis in enumerate(self.axes)]))
         _grid_products(factors, np.array([len(a) for a in self.axes], dtype=np.int64), out)
         return out
 
@@ -241,6 +242,23 @@ def _scaled_sq_distances(S, centres, sigma):
                 z = (S[r, j] - centres[c, j]) / sigma[j]
                 acc += z * z
             out[r, c] = acc
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _gaussians(sq):
+    """``exp(-sq / 2)`` elementwise, by the C library's ``exp``.
+
+    Not numpy's: on CPUs with AVX-512 numpy evaluates float64 ``exp`` with
+    its own vector code (``numpy.lib.introspect.opt_func_info("exp")`` lists
+    it as X86_V4), which need not round as the C library does, and LSPI's
+    solves turn a last-bit difference of a feature into another policy.
+    Elsewhere numpy's ``exp`` gives the same bits as this.
+    """
+    out = np.empty_like(sq)
+    flat, into = sq.reshape(-1), out.reshape(-1)
+    for i in range(flat.shape[0]):
+        into[i] = math.exp(-0.5 * flat[i])
     return out
 
 

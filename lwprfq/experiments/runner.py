@@ -35,6 +35,7 @@ from joblib import Parallel, delayed
 from threadpoolctl import threadpool_limits
 
 from .._io import atomic_write
+from .._openblas import check_kernels
 from .._version import __version__
 from .records import (DEFAULT_RESULTS, RecordError, default_results_dir, is_stale, move_aside, read_record,
                       setting_key)
@@ -285,8 +286,10 @@ def execute(run_fn, task: Task, results_dir, protocol=None) -> tuple[Task, dict]
     seed = task.seed()
     protocol = dict(protocol or {})
     t0 = time.perf_counter()
-    # One BLAS thread whatever the backend: a threaded BLAS splits its sums
-    # by thread count, and LSPI's policies flip with the last digit.
+    # One BLAS thread whatever the backend, and the records' kernels: a
+    # threaded BLAS splits its sums by thread count, other kernels round
+    # differently, and LSPI's policies flip with the last digit.
+    check_kernels()
     with threadpool_limits(limits=1, user_api="blas"):
         result = run_fn(dict(task.setting), np.random.default_rng(seed))
     record = {
