@@ -5,9 +5,11 @@ with AVX-512, Haswell on AMD's Zen), and they round matrix products
 differently.  LSPI's solves amplify the last digit into different
 policies: its records made on an Intel CPU with AVX-512 and recomputed on
 an AMD EPYC differed in 56 of 1136 (all LSPI's), Table II's 4-noise mean
-balance time moving from 1100 to 639 steps.  lwprfq therefore asks for
-OpenBLAS's Haswell kernels (AVX2 and FMA) on every x86-64 CPU that has
-AVX2 and FMA.
+balance time 639 steps on the Intel CPU and 1100 on the AMD one.  lwprfq
+therefore asks for OpenBLAS's Haswell kernels (AVX2 and FMA) on every
+x86-64 CPU that has AVX2 and FMA.  (numpy's float64 ``exp``, which is
+CPU-dispatched too, is kept out of LSPI's features: see
+``lwprfq.baselines.lspi._gaussians``.)
 
 OpenBLAS reads the choice, ``OPENBLAS_CORETYPE``, once, when numpy or
 scipy first loads it, so it has to be in the environment before that:
