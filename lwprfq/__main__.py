@@ -44,7 +44,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m lwprfq", description="Fitted-Q iteration with LWPR")
     sub = parser.add_subparsers(dest="command", required=True)
     bench = sub.add_parser("bench", help="LWPR accuracy and throughput, Fitted-Q timings")
-    bench.add_argument("tasks", nargs="*", help="LWPR tasks, fitted_q, trees or trees_iterations (default: all "
+    bench.add_argument("tasks", nargs="*", help="LWPR tasks, fitted_q, learning_d, trees or trees_iterations (default: all "
                        "but trees_iterations, which runs minutes of Fitted-Q)")
     bench.add_argument("--seeds", type=int, default=5, help="number of seeds (default 5)")
     for name, text in (("reproduce", "compute the records not yet on disk (or check them), then write the figures"),
@@ -69,12 +69,14 @@ def _parser() -> argparse.ArgumentParser:
 def _bench(args) -> int:
     from . import bench as b
 
-    others = ("fitted_q", "trees", "trees_iterations")
+    others = ("fitted_q", "learning_d", "trees", "trees_iterations")
     lwpr_tasks = [t for t in args.tasks if t not in others]
     if lwpr_tasks or not args.tasks:
         print(b.format_results(b.run(lwpr_tasks, range(args.seeds))))
     if "fitted_q" in args.tasks or not args.tasks:
         print(b.format_fitted_q(b.fitted_q_benchmark()))
+    if "learning_d" in args.tasks or not args.tasks:
+        print(b.format_learning_d(b.learning_d_benchmark()))
     if "trees" in args.tasks or not args.tasks:
         print(b.format_trees(b.trees_benchmark()))
     if "trees_iterations" in args.tasks:

@@ -204,6 +204,59 @@ def format_fitted_q(result: dict) -> str:
     )
 
 
+def learning_d_benchmark(seed: int = 0, n_trajectories: int = 500, iterations: int = 3, repeats: int = 3) -> dict:
+    """Time the learning-D variant's fit where it spends its time: wide fields, nearly all active.
+
+    Mountain car, ``n_trajectories`` random trajectories of at most 200
+    steps, LWPR with D learnt from d = 25 with P = 1e-4 (the largest
+    setting of figures 2 and 4).  After ``iterations`` Fitted-Q iterations,
+    one action's model is fitted afresh to that iteration's targets
+    ``repeats`` times; the best time is reported per sample and per field
+    update.  The fields active at a sample are counted on the fitted model
+    at its training states (activation above LWPR's w_update = 0.001).
+    cross2d_meta learns D with meta too, but its fields are narrow: about 7
+    of 52 are active per sample.  Here, with the defaults, about 66 of 74
+    are, so each sample costs some 66 full field updates.
+    """
+    from .envs import MountainCar
+    from .fitted_q import FittedQ
+    from .regressors import LWPRRegressor
+    from .transitions import random_trajectories
+
+    regressor = LWPRRegressor(d=25.0, update_D=True, penalty=1e-4)
+    T = random_trajectories(MountainCar(), n_trajectories, 200, rng=np.random.default_rng(seed))
+    fq = FittedQ(regressor, max_iterations=iterations).fit(T)
+    rows = T.actions == 0
+    X = fq._normalise(T.states[rows])
+    y = (T.rewards + fq.gamma * (~T.terminal) * fq.q_values(T.next_states).max(axis=1))[rows]
+    best = np.inf
+    for _ in range(repeats):
+        model = regressor(X.shape[1])
+        t0 = time.perf_counter()
+        model.fit(X, y)
+        best = min(best, time.perf_counter() - t0)
+    rf = model.receptive_fields(0)
+    dx = X[:, None, :] - rf.center[None]
+    q = np.einsum("nki,kij,nkj->nk", dx, rf.D, dx)
+    active = float((np.exp(-0.5 * q) > 0.001).sum(axis=1).mean())
+    return {
+        "n_samples": int(X.shape[0]),
+        "n_rfs": len(rf),
+        "active_per_sample": active,
+        "fit_s": best,
+        "us_per_sample": 1e6 * best / X.shape[0],
+        "ns_per_field_update": 1e9 * best / (X.shape[0] * active),
+    }
+
+
+def format_learning_d(r: dict) -> str:
+    return (
+        f"LWPR learning D on mountain car's Fitted-Q targets: {r['n_samples']} samples, {r['n_rfs']} fields, "
+        f"{r['active_per_sample']:.1f} active per sample; fit {r['fit_s']:.3f} s (best), "
+        f"{r['us_per_sample']:.1f} us per sample, {r['ns_per_field_update']:.0f} ns per field update"
+    )
+
+
 def trees_benchmark(seed: int = 0, n_trajectories: int = 100) -> dict:
     """Tree-based Fitted-Q on mountain car: fitting, and prediction compiled vs scikit-learn's.
 
