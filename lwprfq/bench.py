@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .lwpr import LWPR
+from .lwpr._kernels import W_UPDATE
 
 
 def cross2d(X: np.ndarray) -> np.ndarray:
@@ -238,7 +239,7 @@ def learning_d_benchmark(seed: int = 0, n_trajectories: int = 500, iterations: i
     rf = model.receptive_fields(0)
     dx = X[:, None, :] - rf.center[None]
     q = np.einsum("nki,kij,nkj->nk", dx, rf.D, dx)
-    active = float((np.exp(-0.5 * q) > 0.001).sum(axis=1).mean())
+    active = float((np.exp(-0.5 * q) > W_UPDATE).sum(axis=1).mean())  # the Gaussian kernel, the default
     return {
         "n_samples": int(X.shape[0]),
         "n_rfs": len(rf),
