@@ -208,6 +208,16 @@ def test_float32_screen_keeps_every_field_inside_the_cut(cross_model):
     assert np.array_equal(screened, plain)
 
 
+def test_below_lists_the_fields_a_branch_would_pass_in_order():
+    """The screen's branch-free list: every index whose distance is not at or above the bound, NaN included."""
+    from lwprfq.lwpr import _kernels as K
+
+    qs = np.array([3.0, 0.5, np.nan, 1.0, 0.9999, np.inf, -0.0, 2.0], dtype=np.float32)
+    cand = np.full(qs.size, -7, dtype=np.int64)
+    n = K.below(qs, 1.0, cand)
+    assert cand[:n].tolist() == [t for t in range(qs.size) if not qs[t] >= 1.0] == [1, 2, 4, 6]
+
+
 def test_bisquare_kernel_learns():
     X, y = cross_data(500, seed=11)
     model = LWPR(2, init_D=30.0, w_gen=0.2, kernel="bisquare").fit(X, y, n_epochs=10, shuffle=True, random_state=0)

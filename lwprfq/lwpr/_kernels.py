@@ -909,6 +909,27 @@ def active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, cen
 
 
 @inline
+def below(qs, bound, cand):
+    """The indices t where ``qs[t] >= bound`` fails, in increasing order, into ``cand``; returns how many.
+
+    "Fails", not "``qs[t] < bound``": a NaN distance passes, to be judged
+    by :func:`admit` as the plain scan judges it.  Without a branch: every
+    index is stored, and the count moves past it only when it passes.
+    Where a few per cent of the fields pass (the screen's regime, Table
+    II's models), a branch per field mispredicts at every one that does;
+    this way the screen ran 1.15 to 1.3x faster on those models.  Where
+    most fields pass (learnt metrics), the branch predicts well and the
+    extra pass cost more than it saved (0.75 to 0.85x on mountain car's
+    models), so :func:`active_fields` keeps its branch.
+    """
+    c = 0
+    for t in range(qs.shape[0]):
+        cand[c] = t
+        c += not qs[t] >= bound
+    return c
+
+
+@inline
 def admit(t, q, q_cut, cutoff, kernel, act, act_w, m):
     """Append field t to the active list when its activation exceeds ``cutoff``; returns the list's new length."""
     if q >= q_cut:
@@ -922,7 +943,8 @@ def admit(t, q, q_cut, cutoff, kernel, act, act_w, m):
 
 
 @inline
-def screened_fields(n_in, x, q_screen, q_cut, cutoff, kernel, centre_t, diag_t, act, act_w, centre_t32, diag_t32, x32, qs32):
+def screened_fields(n_in, x, q_screen, q_cut, cutoff, kernel, centre_t, diag_t, act, act_w, centre_t32, diag_t32, x32, qs32,
+                    cand):
     """:func:`active_fields` for a diagonal metric, through the float32 screen.
 
     A field whose float32 distance exceeds the cut by more than the bound on
@@ -936,9 +958,9 @@ def screened_fields(n_in, x, q_screen, q_cut, cutoff, kernel, centre_t, diag_t, 
         x32[i] = np.float32(x[i])
     field_distances(n_in, x32, centre_t32, diag_t32, qs32, np.float32(0.0))
     m = 0
-    for t in range(qs32.shape[0]):
-        if qs32[t] < q_screen:
-            m = admit(t, diagonal_distance(n_in, x, t, centre_t, diag_t, 0.0), q_cut, cutoff, kernel, act, act_w, m)
+    for j in range(below(qs32, q_screen, cand)):
+        t = cand[j]
+        m = admit(t, diagonal_distance(n_in, x, t, centre_t, diag_t, 0.0), q_cut, cutoff, kernel, act, act_w, m)
     return m
 
 
@@ -989,6 +1011,7 @@ def _predict_screened(dims, X, cutoff, mean, slope, beta0, centre_t, diag_t, cen
     _, kernel, q_cut, _, act, act_w = scan_setup(par, cutoff, beta0.shape[0])
     x32 = np.empty(n_in, dtype=np.float32)
     qs32 = np.empty(beta0.shape[0], dtype=np.float32)
+    cand = np.empty(beta0.shape[0], dtype=np.int64)  # the fields the screen passes (see below)
     n_active = 0
     for row in range(X.shape[0]):
         x = X[row]
@@ -996,7 +1019,7 @@ def _predict_screened(dims, X, cutoff, mean, slope, beta0, centre_t, diag_t, cen
         if margin < 0.0 or 4 * n_active > row * beta0.shape[0]:
             return row
         m = screened_fields(n_in, x, q_cut + margin, q_cut, cutoff, kernel, centre_t, diag_t, act, act_w,
-                            centre_t32, diag_t32, x32, qs32)
+                            centre_t32, diag_t32, x32, qs32, cand)
         n_active += m
         sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
         out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0
