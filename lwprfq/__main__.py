@@ -44,8 +44,8 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m lwprfq", description="Fitted-Q iteration with LWPR")
     sub = parser.add_subparsers(dest="command", required=True)
     bench = sub.add_parser("bench", help="LWPR accuracy and throughput, Fitted-Q timings")
-    bench.add_argument("tasks", nargs="*", help="LWPR tasks, fitted_q, learning_d, trees or trees_iterations (default: all "
-                       "but trees_iterations, which runs minutes of Fitted-Q)")
+    bench.add_argument("tasks", nargs="*", help="LWPR tasks, fitted_q, learning_d, trees or trees_iterations "
+                       "(default: all but trees_iterations, which runs minutes of Fitted-Q)")
     bench.add_argument("--seeds", type=int, default=5, help="number of seeds (default 5)")
     for name, text in (("reproduce", "compute the records not yet on disk (or check them), then write the figures"),
                        ("figures", "write tables and figures from the records")):
