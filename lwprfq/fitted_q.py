@@ -7,6 +7,7 @@ normalised by the training states' mean and standard deviation.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 
@@ -207,6 +208,7 @@ class FittedQ(_QBase):
         distinct, where = np.unique(np.vstack([S, S2]), axis=0, return_inverse=True)
         where = where.reshape(-1)
         at_s, at_next = where[: len(T)], where[len(T):]
+        at_sa = at_s * T.n_actions + T.actions  # Q(s_i, a_i) in the flattened table
         rows = [np.flatnonzero(T.actions == a) for a in range(T.n_actions)]
         bootstrap = self.gamma * (~T.terminal)
         q = np.zeros((distinct.shape[0], T.n_actions))
@@ -217,7 +219,7 @@ class FittedQ(_QBase):
         fit_predict = self._structure_cache(factory, S, rows, distinct, T.state_dim)
         for it in range(1, self.max_iterations + 1):
             t0 = t_setup if it == 1 else time.perf_counter()  # the first iteration pays for the structure
-            targets = T.rewards + bootstrap * q[at_next].max(axis=1)
+            targets = T.rewards + bootstrap * greedy_values(q)[at_next]
             if self.action_input:
                 self.models_ = [factory(T.state_dim + 1).fit(np.column_stack([S, T.actions]), targets)]
                 q_new = self._q_normalised(distinct)
@@ -227,7 +229,7 @@ class FittedQ(_QBase):
                 self.models_ = [self._fit_one(factory, it, a, S[r], targets[r]) if r.size else None
                                 for a, r in enumerate(rows)]
                 q_new = self._q_normalised(distinct)
-            delta = np.abs(q_new[at_s, T.actions] - q[at_s, T.actions]).max()
+            delta = np.abs(q_new.ravel()[at_sa] - q.ravel()[at_sa]).max()
             q = q_new
             if self._after_iteration(it, delta, time.perf_counter() - t0, callback):
                 break
@@ -268,6 +270,18 @@ class FittedQ(_QBase):
             return models, q
 
         return fit_predict
+
+
+def greedy_values(q: np.ndarray) -> np.ndarray:
+    """max_a Q(s, a) for every row of ``q`` (n, n_actions): ``q.max(axis=1)``, column by column.
+
+    numpy reduces a short inner axis slowly: on mountain car's 10^5 distinct
+    states, the maximum of the columns was 4x faster than ``max(axis=1)``,
+    and with the targets gathered after the maximum instead of before it,
+    a Fitted-Q iteration spent 6 ms less outside its regressions.  The
+    values are the same (a maximum does not round; a NaN propagates in both).
+    """
+    return functools.reduce(np.maximum, q.T)
 
 
 class OnlineFittedQ(_QBase):
