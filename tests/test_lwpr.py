@@ -170,6 +170,19 @@ def test_normalisation_is_applied_to_inputs_and_outputs():
     np.testing.assert_allclose(scaled.receptive_fields().center, plain.receptive_fields().center * [10.0, 0.1])
 
 
+@pytest.mark.parametrize("norm", [dict(), dict(norm_in=[10.0, 0.1], norm_out=100.0)])
+def test_the_policy_query_predicts_what_the_general_path_predicts(norm):
+    """One output without bounds (a policy's query) has a path of its own: same bits, any normalisation and layout."""
+    X, y = cross_data(300, seed=12)
+    scale = np.asarray(norm.get("norm_in", 1.0))
+    model = LWPR(2, init_D=50.0, **norm).fit(X * scale, y * norm.get("norm_out", 1.0))
+    Q = np.asfortranarray(np.random.default_rng(1).uniform(-1.2, 1.2, (200, 2)) * scale)
+    general, _ = model.predict(Q, return_conf=True)
+    assert np.array_equal(model.predict(Q), general)
+    assert np.array_equal(model._predict_checked(Q), general)
+    assert np.array_equal(model._predict_checked(Q[:1]), general[:1])
+
+
 def test_confidence_grows_away_from_the_data(cross_model):
     inside = np.array([[0.0, 0.0], [0.3, -0.3]])
     edge = np.array([[1.15, 1.15], [-1.15, 1.15]])

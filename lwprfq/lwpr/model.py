@@ -287,6 +287,7 @@ class LWPR:
             "norm_in": _positive_vector(self.norm_in, n, "norm_in"),
             "norm_out": _positive_vector(self.norm_out, n_out, "norm_out"),
             "dims": K.dims(n),
+            "unit_norm": not (np.any(np.asarray(self.norm_in) != 1.0) or np.any(np.asarray(self.norm_out) != 1.0)),
         }
 
     def _ensure_checked(self) -> dict:
@@ -625,15 +626,18 @@ class LWPR:
         """
         self._require_fitted()
         checked = self._ensure_checked()
-        Xn = X / checked["norm_in"]
+        # dividing by a unit norm_in would copy X and change no bit of it
+        Xn = np.ascontiguousarray(X) if checked["unit_norm"] else X / checked["norm_in"]
         n = X.shape[0]
+        if self.n_out_ == 1 and not return_conf:
+            # a policy's query, thousands per rollout: one output written in place, no bounds
+            out = self._predict_output(0, Xn, cutoff, False, np.empty(n), _NO_CONF)
+            return out if checked["unit_norm"] else out * checked["norm_out"][0]
         out = np.empty((n, self.n_out_))
         conf = np.empty((n, self.n_out_))
-        for o, (store, gathered) in enumerate(zip(self.stores_, self._gathered())):
-            yo = np.empty(n)
-            co = np.empty(n)
-            K.predict_rows(checked["dims"], Xn, cutoff, *gathered, store.pvec, store.proj, store.scal, store.nreg,
-                           checked["par"], bool(return_conf), yo, co)
+        for o in range(self.n_out_):
+            yo, co = np.empty(n), np.empty(n)
+            self._predict_output(o, Xn, cutoff, bool(return_conf), yo, co)
             out[:, o] = yo
             conf[:, o] = co
         out *= checked["norm_out"]
@@ -644,8 +648,19 @@ class LWPR:
             out, conf = out[:, 0], conf[:, 0]
         return (out, conf) if return_conf else out
 
+    def _predict_output(self, o: int, Xn: np.ndarray, cutoff: float, with_conf: bool, out: np.ndarray,
+                        conf: np.ndarray) -> np.ndarray:
+        """Output o at the normalised rows Xn into ``out`` (and its bounds into ``conf``); returns ``out``."""
+        checked = self._ensure_checked()
+        store = self.stores_[o]
+        K.predict_rows(checked["dims"], Xn, cutoff, *self._gathered()[o], store.pvec, store.proj, store.scal,
+                       store.nreg, checked["par"], with_conf, out, conf)
+        return out
+
 
 _PARAM_NAMES = frozenset(LWPR._param_names())
+#: where predict_rows would write bounds that were not asked for (it writes none)
+_NO_CONF = np.empty(0)
 
 #: validated parameter arrays per distinct parameter set (see LWPR._check_params)
 _CHECKED: dict = {}
