@@ -281,13 +281,15 @@ class LWPR:
         init = np.zeros((L.N_INIT, n, n))
         init[L.INIT_D], init[L.INIT_M] = _metric(self.init_D, n, self.diag_only)
         init[L.INIT_ALPHA] = _positive_matrix(self.init_alpha, n, "init_alpha")
+        norm_in = _positive_vector(self.norm_in, n, "norm_in")
+        norm_out = _positive_vector(self.norm_out, n_out, "norm_out")
         return {
             "par": par,
             "init": init,
-            "norm_in": _positive_vector(self.norm_in, n, "norm_in"),
-            "norm_out": _positive_vector(self.norm_out, n_out, "norm_out"),
+            "norm_in": norm_in,
+            "norm_out": norm_out,
             "dims": K.dims(n),
-            "unit_norm": not (np.any(np.asarray(self.norm_in) != 1.0) or np.any(np.asarray(self.norm_out) != 1.0)),
+            "unit_norm": bool(np.all(norm_in == 1.0) and np.all(norm_out == 1.0)),
         }
 
     def _ensure_checked(self) -> dict:
