@@ -163,7 +163,11 @@ def _relayout(left, right, feature, threshold, value, offset, shift, nodes, out_
             free += 2
 
 
-COMPACT_EVERY = 2  # levels between removals of the descents that reached a leaf
+# Levels between removals of the descents that reached a leaf.  4 rather than 2: the removal
+# pass costs as much as a level, and a fully grown tree's leaves lie deep.  Measured on a
+# Table I forest (174,050 nodes, 300 query rows) 1.15 to 1.22x, on a Table II forest
+# (3.2 million nodes, where memory latency dominates) 0.96 to 1.17x; the sums are the same.
+COMPACT_EVERY = 4
 
 
 @numba.njit(cache=True, nogil=True)
