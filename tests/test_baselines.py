@@ -8,6 +8,7 @@ from sklearn.ensemble import ExtraTreesRegressor
 
 from lwprfq import FittedQ, InvertedPendulum, NotFittedError, OnlineFittedQ, Tabular, random_trajectories
 from lwprfq.baselines import LSPI, ExtraTrees, GaussianRBF, box_features, pendulum_features
+from lwprfq.baselines.trees import SMALL_BATCH
 from lwprfq.evaluation import average_length
 
 
@@ -22,6 +23,10 @@ def test_packed_forest_predicts_exactly_what_scikit_learn_predicts(n, n_in, kind
     reference = ExtraTreesRegressor(50, min_samples_split=2, max_features=None, random_state=seed).fit(X, y)
     X_test = np.vstack([rng.normal(size=(400, n_in)) * 2, X])  # new points and the training points
     np.testing.assert_array_equal(forest.predict(X_test), reference.predict(X_test))
+    # a batch under SMALL_BATCH rows takes the other removal schedule
+    few = X_test[:3]
+    assert len(few) < SMALL_BATCH
+    np.testing.assert_array_equal(forest.predict(few), reference.predict(few))
 
 
 def test_packed_forest_decides_inputs_at_the_thresholds_as_scikit_learn_does():

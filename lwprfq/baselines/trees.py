@@ -163,11 +163,13 @@ def _relayout(left, right, feature, threshold, value, offset, shift, nodes, out_
             free += 2
 
 
-# Levels between removals of the descents that reached a leaf.  4 rather than 2: the removal
-# pass costs as much as a level, and a fully grown tree's leaves lie deep.  Measured on a
-# Table I forest (174,050 nodes, 300 query rows) 1.15 to 1.22x, on a Table II forest
-# (3.2 million nodes, where memory latency dominates) 0.96 to 1.17x; the sums are the same.
+# Levels between removals of the descents that reached a leaf: 4 rather than 2 for batches
+# of SMALL_BATCH rows or more, where the removal pass costs about as much as a level and a
+# fully grown tree's leaves lie deep (1.1 to 1.2x from 300 rows up on Table I, Table II and
+# mountain-car forests).  A few rows (one state's actions) ran 0.64 to 0.75x with 4, so
+# they keep 2.  The sums are the same either way.
 COMPACT_EVERY = 4
+SMALL_BATCH = 32
 
 
 @numba.njit(cache=True, nogil=True)
@@ -176,12 +178,14 @@ def _predict(X, roots, nodes, values, shift):  # pragma: no cover - compiled
 
     Trees are the outer loop, so that one tree stays in cache while the
     samples descend it; the descents are independent and branch-free, which
-    lets the processor overlap their memory reads.  Every COMPACT_EVERY
-    levels the descents that reached a leaf leave the batch: a fully grown
-    tree is about twice as deep as its average leaf.
+    lets the processor overlap their memory reads.  Every few levels
+    (COMPACT_EVERY, or 2 for a small batch) the descents that reached a
+    leaf leave the batch: a fully grown tree is about twice as deep as its
+    average leaf.
     """
     n = X.shape[0]
     mask = (1 << shift) - 1
+    every = COMPACT_EVERY if n >= SMALL_BATCH else 2
     out = np.zeros(n)
     at = np.empty(n, dtype=np.int64)
     row = np.empty(n, dtype=np.int64)
@@ -191,7 +195,7 @@ def _predict(X, roots, nodes, values, shift):  # pragma: no cover - compiled
             row[i] = i
         m = n
         while m > 0:
-            for _ in range(COMPACT_EVERY):
+            for _ in range(every):
                 for j in range(m):
                     node = nodes[at[j]]
                     link = node.link
