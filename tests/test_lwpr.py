@@ -339,6 +339,43 @@ def test_bad_samples_raise_and_leave_the_model_unchanged(cross_model, x, y, mess
     assert model == cross_model
 
 
+@pytest.mark.parametrize("x, y, message", BAD_SAMPLES)
+def test_bad_samples_raise_on_the_fast_path_too(cross_model, x, y, message):
+    # a first good update builds the fast path's arguments; the bad sample comes after
+    model = copy.deepcopy(cross_model)
+    model.update(np.array([0.1, -0.2]), 0.3)
+    before = copy.deepcopy(model)
+    with pytest.raises(ValueError, match=message):
+        model.update(x, y)
+    assert model == before
+
+
+def test_update_follows_the_store_through_growth_parameter_changes_and_copies():
+    # update() keeps the kernel's arguments between calls: they must follow
+    # the store when partial_fit (or the store filling up) reallocates it,
+    # when a parameter changes, and into copies
+    X, y = cross_data(400, seed=11)
+    steps = [("update", 0, 40), ("partial_fit", 40, 200), ("update", 200, 260), ("set", 0.3, None),
+             ("update", 260, 300), ("copy", None, None), ("update", 300, 400)]
+    a = LWPR(2, init_D=60.0, w_gen=0.2)
+    b = LWPR(2, init_D=60.0, w_gen=0.2)
+    for what, i, j in steps:
+        if what == "update":
+            for k in range(i, j):
+                a.update(X[k], y[k])
+            b.partial_fit(X[i:j], y[i:j])
+        elif what == "partial_fit":
+            a.partial_fit(X[i:j], y[i:j])
+            b.partial_fit(X[i:j], y[i:j])
+        elif what == "set":
+            a.set_params(w_gen=i)
+            b.set_params(w_gen=i)
+        else:
+            a = copy.deepcopy(a)
+        assert a == b, what
+    assert a.stores_[0].capacity > 16  # the store did grow
+
+
 @pytest.mark.parametrize(
     "X, y, message",
     [

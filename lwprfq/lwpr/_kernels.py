@@ -673,15 +673,17 @@ def update_rows(dims, X, y, start, mat, pvec, proj, vec, scal, nreg, count, par,
 
 
 @jit_no_refcount
-def update_single(dims, x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, mats, vecs, xres,
-                  no_rows, x_row, y_row, yp_row):
+def update_single(dims, x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nreg, count, par, init, work):
     """One raw sample for one output: the fast path of ``LWPR.update``.
 
     Checks before touching anything; returns (status, prediction) with
     status 0 on success, 1 for a non-finite input, 2 when the store is full.
     The normalised sample goes through :func:`update_rows` as a one-row
-    batch (``x_row``, ``y_row``, ``yp_row`` from :func:`new_row`), so that
-    the per-sample step is compiled once per dimension, not once per caller.
+    batch, so that the per-sample step is compiled once per dimension, not
+    once per caller.  Its work arrays are views into ``work`` (from
+    :func:`new_single_work`): numba's dispatcher types and unboxes every
+    array argument on each call from Python, and the seven arrays this
+    replaces measured at about 0.2 us of a 3.5 us call (2 inputs).
     """
     n_in = len(dims)
     if not math.isfinite(y):
@@ -691,6 +693,7 @@ def update_single(dims, x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nre
             return 1, 0.0
     if count[N_RFS] >= nreg.shape[0]:
         return 2, 0.0
+    mats, vecs, xres, x_row, y_row, yp_row, no_rows = _single_views(work, n_in)
     for i in range(n_in):
         x_row[0, i] = x[i] / norm_in[i]
     y_row[0] = y / norm_out
@@ -702,6 +705,22 @@ def update_single(dims, x, y, norm_in, norm_out, mat, pvec, proj, vec, scal, nre
 def new_row(n_in: int) -> tuple:
     """A one-row batch for :func:`update_rows`: inputs, target, prediction."""
     return np.zeros((1, n_in)), np.zeros(1), np.zeros(1)
+
+
+def new_single_work(n_in: int) -> np.ndarray:
+    """The buffer of :func:`update_single`: :func:`new_scratch`'s arrays and a one-row batch."""
+    return np.zeros(5 * n_in * n_in + 9 * n_in + 2)
+
+
+@inline
+def _single_views(work, n):
+    """Views into ``work`` shaped as :func:`new_scratch`'s arrays, the row, its target and prediction."""
+    a = 4 * n * n
+    b = a + 8 * n
+    c = b + n * n
+    d = c + n
+    return (work[:a].reshape((4, n, n)), work[a:b].reshape((8, n)), work[b:c].reshape((n, n)),
+            work[c:d].reshape((1, n)), work[d:d + 1], work[d + 1:d + 2], work[:0].reshape((0, n)))
 
 
 @jit

@@ -83,6 +83,12 @@ class RFStore:
         self.scal = np.zeros((capacity, N_SCAL))
         self.nreg = np.zeros(capacity, dtype=np.int64)
         self.count = np.zeros(2, dtype=np.int64)
+        self._pack()
+
+    def _pack(self) -> None:
+        # every (re)allocation ends here, so a caller holding the tuple that
+        # arrays() returned can tell by identity whether it is still current
+        self._arrays = _ARRAYS(self)
 
     @property
     def n_rfs(self) -> int:
@@ -93,8 +99,12 @@ class RFStore:
         return self.nreg.shape[0]
 
     def arrays(self) -> tuple:
-        """The arrays in the order the kernels take them."""
-        return _ARRAYS(self)
+        """The arrays in the order the kernels take them.
+
+        The same tuple object until the store is reallocated (``reserve``
+        growing it), so ``arrays() is old`` tells whether ``old`` is current.
+        """
+        return self._arrays
 
     def reserve(self, n_free: int) -> None:
         """Make room for at least ``n_free`` more receptive fields."""
@@ -107,11 +117,13 @@ class RFStore:
             new = np.zeros((new_cap,) + old.shape[1:], dtype=old.dtype)
             new[: self.capacity] = old
             setattr(self, f, new)
+        self._pack()
 
     def copy(self) -> "RFStore":
         new = RFStore.__new__(RFStore)
         for f in self.FIELDS:
             setattr(new, f, getattr(self, f).copy())
+        new._pack()
         return new
 
     def __getstate__(self):
@@ -124,6 +136,7 @@ class RFStore:
     def __setstate__(self, state):
         for f in self.FIELDS:
             setattr(self, f, np.ascontiguousarray(state[f]))
+        self._pack()
         self.reserve(1)
 
     def equals(self, other: "RFStore") -> bool:
@@ -137,5 +150,4 @@ class RFStore:
         )
 
 
-# one C-level call instead of a generator: update() from Python pays this every sample
 _ARRAYS = operator.attrgetter(*RFStore.FIELDS)

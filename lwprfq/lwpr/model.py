@@ -13,6 +13,17 @@ from . import _kernels as K
 from . import _layout as L
 
 _KERNELS = {"gaussian": L.GAUSSIAN, "bisquare": L.BISQUARE}
+_FLOAT64 = np.dtype(np.float64)
+_FLOAT_TYPES = (float, np.float64)
+
+
+class _SingleCall:
+    """The arguments of ``update_single`` but x and y, for one set of store arrays."""
+
+    __slots__ = ("dims", "shape", "arrays", "args")
+
+    def __init__(self, dims: tuple, shape: tuple, arrays: tuple, args: tuple):
+        self.dims, self.shape, self.arrays, self.args = dims, shape, arrays, args
 
 
 @dataclass(frozen=True)
@@ -444,18 +455,29 @@ class LWPR:
         -------
         float, or array of shape (n_out,) when ``n_out > 1``.
         """
-        xa = np.asarray(x)
+        # The fast path costs a few attribute reads on top of the kernel: a
+        # robot's control loop calls this once per sample.  It takes only what
+        # needs no conversion (a float64 vector of the right shape and a float),
+        # with the kernel's arguments built for the store's current arrays.
         checked = self.__dict__.get("_checked")
+        call = checked.get("single") if checked is not None else None
         if (
-            checked is not None
-            and xa.dtype == np.float64
-            and xa.shape == (self.n_in_,)
-            and self.n_out_ == 1
-            and isinstance(y, (float, int, np.floating, np.integer))
-            and not isinstance(y, bool)
+            call is not None
+            and type(x) is np.ndarray
+            and x.dtype is _FLOAT64
+            and x.shape == call.shape
+            and type(y) in _FLOAT_TYPES
+            and call.arrays is self.stores_[0].arrays()
         ):
-            # fast path: the kernel checks finiteness before changing anything
-            return self._update_single(xa, float(y), checked)
+            # the kernel checks finiteness and room before it changes anything;
+            # on either failure the general path below redoes the call and says why
+            status, yp = K.update_single(call.dims, x, y, *call.args)
+            if status == 0:
+                self.__dict__["n_data_"] += 1  # not a parameter: skips __setattr__
+                return yp
+        return self._update(x, y)
+
+    def _update(self, x, y):
         x = as_float_array(x, "x", 1)
         y = as_float_array(y, "y", (0, 1)).reshape(-1)
         if not hasattr(self, "n_in_"):
@@ -465,28 +487,26 @@ class LWPR:
         if y.shape[0] != self.n_out_:
             raise ValueError(f"y has {y.shape[0]} outputs, but the model has n_out={self.n_out_}")
         checked = self._ensure_checked()
-        if self.n_out_ == 1:
-            return self._update_single(x, float(y[0]), checked)
-        return self._learn(x[None, :], y[None, :])[0]
-
-    def _update_single(self, x: np.ndarray, y: float, checked: dict) -> float:
-        store = self.stores_[0]
-        single = checked.get("single")
-        if single is None:  # the kernel's fixed arguments, built once per checked parameter set
-            single = checked["single"] = ((checked["norm_in"], checked["norm_out"][0]),
-                                          (checked["par"], checked["init"], *checked["scratch"], checked["no_rows"],
-                                           *K.new_row(self.n_in_)))
-        args, tail = single
-        dims = checked["dims"]
-        status, yp = K.update_single(dims, x, y, *args, *store.arrays(), *tail)
+        if self.n_out_ != 1:
+            return self._learn(x[None, :], y[None, :])[0]
+        status, yp = K.update_single(checked["dims"], x, float(y[0]), *self._single_call(checked).args)
         if status == 2:
-            store.reserve(1)
-            status, yp = K.update_single(dims, x, y, *args, *store.arrays(), *tail)
-        if status == 1:
-            as_float_array(x, "x", 1)  # names the bad entry
-            raise ValueError(f"y must be finite, got {y!r}")
+            self.stores_[0].reserve(1)
+            status, yp = K.update_single(checked["dims"], x, float(y[0]), *self._single_call(checked).args)
+        if status != 0:  # as_float_array has checked finiteness: not reached
+            raise RuntimeError(f"update_single returned status {status} on checked input")
         self.n_data_ += 1
         return yp
+
+    def _single_call(self, checked: dict) -> "_SingleCall":
+        """The fast path's arguments for the store's current arrays (kept in ``checked``)."""
+        arrays = self.stores_[0].arrays()
+        call = checked.get("single")
+        if call is None or call.arrays is not arrays:
+            args = (checked["norm_in"], checked["norm_out"][0], *arrays, checked["par"], checked["init"],
+                    K.new_single_work(self.n_in_))
+            call = checked["single"] = _SingleCall(checked["dims"], (self.n_in_,), arrays, args)
+        return call
 
     def partial_fit(self, X, y, init_D_rows=None) -> "LWPR":
         """Learn the rows of X, y once, in order (a compiled loop).
