@@ -27,6 +27,8 @@ import numpy as np
 
 from .lwpr import LWPR
 from .lwpr.model import is_plain
+# these kernels inline helpers of _kernels, and numba's disk cache checks only
+# this file: after changing _kernels, clear the caches (README, LWPR in a few lines)
 from .lwpr import _kernels as K
 from .lwpr import _lanes as V
 from .lwpr import _layout as L

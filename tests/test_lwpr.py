@@ -262,6 +262,27 @@ def test_pickle_and_copy_round_trip_exactly(cross_model):
         assert a == b
 
 
+def test_a_diagonal_model_keeps_only_the_diagonals_and_loads_older_pickles(cross_model):
+    # diag_only stores one row per metric (entry (i, i) at [k, f, 0, i]); a
+    # model pickled when the full matrices were kept loads into that layout
+    X, y = cross_data(50, seed=12)
+    assert cross_model.stores_[0].mat.shape[2:] == (1, 2)
+    assert LWPR(2, diag_only=False).fit(X, y).stores_[0].mat.shape[2:] == (2, 2)
+    old = copy.deepcopy(cross_model)
+    for store in old.stores_:
+        full = np.zeros(store.mat.shape[:2] + (2, 2))
+        full[:, :, [0, 1], [0, 1]] = store.mat[:, :, 0, :]
+        store.mat = full
+        store._pack()
+    loaded = pickle.loads(pickle.dumps(old))
+    assert loaded.stores_[0].mat.shape[2:] == (1, 2)
+    assert loaded == cross_model
+    a, b = copy.deepcopy(cross_model), loaded
+    a.partial_fit(X, y)
+    b.partial_fit(X, y)
+    assert a == b
+
+
 def test_same_seed_same_model():
     X, y = cross_data(200, seed=13)
     a = LWPR(2).fit(X, y, n_epochs=3, shuffle=True, random_state=5)

@@ -113,6 +113,12 @@ def dims(n_in: int) -> tuple:
 
 
 @inline
+def diag_row(mat, i):
+    """The row of the metric arrays that holds entry (i, i): 0 in the diagonal layout (see ``_layout``)."""
+    return i if mat.shape[2] > 1 else 0
+
+
+@inline
 def mahalanobis(n, k, x, mat, vec, diag_only, dx):
     """q = (x - c)^T D (x - c) of field k; leaves x - c in ``dx``."""
     for i in range(n):
@@ -120,7 +126,7 @@ def mahalanobis(n, k, x, mat, vec, diag_only, dx):
     q = 0.0
     if diag_only:
         for i in range(n):
-            q += mat[k, D, i, i] * dx[i] * dx[i]
+            q += mat[k, D, 0, i] * dx[i] * dx[i]
     else:
         for i in range(n):
             row = 0.0
@@ -288,13 +294,13 @@ def metric_derivatives(n_in, k, mat, dx, w_dq, w_dqdq, penalty, diag_only, meta,
     two_pen = 2.0 * penalty
     if diag_only:
         for i in range(n_in):
-            aux = 2.0 * mat[k, M, i, i]
+            aux = 2.0 * mat[k, M, 0, i]
             dq = dx[i] * dx[i] * aux
             dwdM[i, i] = dq * w_dq
-            dJ2dM[i, i] = two_pen * mat[k, D, i, i] * aux
+            dJ2dM[i, i] = two_pen * mat[k, D, 0, i] * aux
             if meta:
                 ddwdMdM[i, i] = w_dqdq * dq * dq + 2.0 * w_dq * dx[i] * dx[i]
-                ddJ2dMdM[i, i] = two_pen * (2.0 * mat[k, D, i, i] + aux * aux)
+                ddJ2dMdM[i, i] = two_pen * (2.0 * mat[k, D, 0, i] + aux * aux)
         return
     for r in range(n_in):
         for m in range(r, n_in):
@@ -312,6 +318,26 @@ def metric_derivatives(n_in, k, mat, dx, w_dq, w_dqdq, penalty, diag_only, meta,
             if meta:
                 ddwdMdM[r, m] = w_dqdq * dq * dq + 2.0 * w_dq * dx[m] * dx[m]
                 ddJ2dMdM[r, m] = 2.0 * two_pen * (mat[k, D, m, m] + curv)
+
+
+@inline
+def metric_step(k, rr, r, m, mat, meta, rate, trans, wW, dJ1dw, ddJ1dwdw, max_m, dwdM, dJdM, ddwdMdM, ddJ2dMdM):
+    """The gradient step on entry (r, m) of M, held in row ``rr`` of the metric arrays (see ``update_metric``)."""
+    g = wW * dJdM[r, m] + dwdM[r, m] * dJ1dw
+    if meta:
+        curv = wW * ddJ2dMdM[r, m] + ddwdMdM[r, m] * dJ1dw + dwdM[r, m] ** 2 * ddJ1dwdw
+        step_b = min(max(rate * trans * g * mat[k, META_H, rr, m], -0.1), 0.1)
+        log_alpha = min(max(mat[k, LOG_ALPHA, rr, m] - step_b, -10.0), 10.0)
+        alpha = math.exp(log_alpha)
+        mat[k, LOG_ALPHA, rr, m] = log_alpha
+        mat[k, ALPHA, rr, m] = alpha
+        decay = max(1.0 - alpha * curv * trans, 0.0)
+        mat[k, META_H, rr, m] = mat[k, META_H, rr, m] * decay - alpha * trans * g
+    delta = mat[k, ALPHA, rr, m] * trans * g
+    if delta > 0.1 * max_m:
+        mat[k, ALPHA, rr, m] *= 0.5
+    else:
+        mat[k, M, rr, m] -= delta
 
 
 @inline
@@ -364,11 +390,18 @@ def update_metric(n_in, k, x, w, w_dq, w_dqdq, e_cv, e, mat, vec, proj, scal, nr
     for i in range(n_in):
         dx[i] = x[i] - vec[k, C, i]
     metric_derivatives(n_in, k, mat, dx, w_dq, w_dqdq, penalty, diag_only, meta, dwdM, dJdM, ddwdMdM, ddJ2dMdM)
+    # the entries of M in use: the diagonal (row 0 of its layout), or the upper
+    # triangle; separate loops keep the trip counts constant for the compiler
     max_m = 0.0
-    for r in range(n_in):
-        for m in range(r, n_in):
-            if (not diag_only or r == m) and abs(mat[k, M, r, m]) > max_m:
-                max_m = abs(mat[k, M, r, m])
+    if diag_only:
+        for m in range(n_in):
+            if abs(mat[k, M, 0, m]) > max_m:
+                max_m = abs(mat[k, M, 0, m])
+    else:
+        for r in range(n_in):
+            for m in range(r, n_in):
+                if abs(mat[k, M, r, m]) > max_m:
+                    max_m = abs(mat[k, M, r, m])
     ddJ1dwdw = 0.0
     if meta:
         spse = 0.0
@@ -379,29 +412,18 @@ def update_metric(n_in, k, x, w, w_dq, w_dqdq, e_cv, e, mat, vec, proj, scal, nr
             ddJ1dwdw += 4.0 * (pse[j] / W_ + ps[j] * spse) * proj[k, H, j]
         ddJ1dwdw /= W_
     rate = par[META_RATE]
-    for r in range(n_in):
-        for m in range(r, n_in):
-            if diag_only and r != m:
-                continue
-            g = wW * dJdM[r, m] + dwdM[r, m] * dJ1dw
-            if meta:
-                curv = wW * ddJ2dMdM[r, m] + ddwdMdM[r, m] * dJ1dw + dwdM[r, m] ** 2 * ddJ1dwdw
-                step_b = min(max(rate * trans * g * mat[k, META_H, r, m], -0.1), 0.1)
-                log_alpha = min(max(mat[k, LOG_ALPHA, r, m] - step_b, -10.0), 10.0)
-                alpha = math.exp(log_alpha)
-                mat[k, LOG_ALPHA, r, m] = log_alpha
-                mat[k, ALPHA, r, m] = alpha
-                decay = max(1.0 - alpha * curv * trans, 0.0)
-                mat[k, META_H, r, m] = mat[k, META_H, r, m] * decay - alpha * trans * g
-            delta = mat[k, ALPHA, r, m] * trans * g
-            if delta > 0.1 * max_m:
-                mat[k, ALPHA, r, m] *= 0.5
-            else:
-                mat[k, M, r, m] -= delta
+    if diag_only:
+        for m in range(n_in):
+            metric_step(k, 0, m, m, mat, meta, rate, trans, wW, dJ1dw, ddJ1dwdw, max_m, dwdM, dJdM, ddwdMdM, ddJ2dMdM)
+    else:
+        for r in range(n_in):
+            for m in range(r, n_in):
+                metric_step(k, r, r, m, mat, meta, rate, trans, wW, dJ1dw, ddJ1dwdw, max_m, dwdM, dJdM, ddwdMdM,
+                            ddJ2dMdM)
     # D = M^T M
     if diag_only:
         for i in range(n_in):
-            mat[k, D, i, i] = mat[k, M, i, i] * mat[k, M, i, i]
+            mat[k, D, 0, i] = mat[k, M, 0, i] * mat[k, M, 0, i]
     else:
         for i in range(n_in):
             for j in range(i, n_in):
@@ -453,7 +475,7 @@ def maybe_add_projection(k, pvec, proj, scal, nreg, par, n_in):
 def clear_rf(n_in, k, mat, pvec, proj, vec, scal):
     """Zero every statistic of field k (element-wise: no temporaries)."""
     for f in range(N_MAT):
-        for i in range(n_in):
+        for i in range(mat.shape[2]):
             for j in range(n_in):
                 mat[k, f, i, j] = 0.0
     for f in range(N_PVEC):
@@ -474,7 +496,7 @@ def clear_rf(n_in, k, mat, pvec, proj, vec, scal):
 def copy_rf(n_in, src, dst, mat, pvec, proj, vec, scal):
     """Copy every statistic of field src over field dst."""
     for f in range(N_MAT):
-        for i in range(n_in):
+        for i in range(mat.shape[2]):
             for j in range(n_in):
                 mat[dst, f, i, j] = mat[src, f, i, j]
     for f in range(N_PVEC):
@@ -505,28 +527,30 @@ def init_rf(n_in, k, x, y, template, init, mat, pvec, proj, vec, scal, nreg, par
     if template < 0:
         nr = 2 if n_in > 1 else 1
         scal[k, BETA0] = y
-        for i in range(n_in):
+        for i in range(mat.shape[2]):
             for j in range(n_in):
-                mat[k, D, i, j] = init[INIT_D, i, j]
-                mat[k, M, i, j] = init[INIT_M, i, j]
-                mat[k, ALPHA, i, j] = init[INIT_ALPHA, i, j]
+                r = i if mat.shape[2] > 1 else j  # init is full: the diagonal layout takes (j, j)
+                mat[k, D, i, j] = init[INIT_D, r, j]
+                mat[k, M, i, j] = init[INIT_M, r, j]
+                mat[k, ALPHA, i, j] = init[INIT_ALPHA, r, j]
     else:
         nr = nreg[template]
         scal[k, BETA0] = scal[template, BETA0]
-        for i in range(n_in):
+        for i in range(mat.shape[2]):
             for j in range(n_in):
                 mat[k, D, i, j] = mat[template, D, i, j]
                 mat[k, M, i, j] = mat[template, M, i, j]
                 mat[k, ALPHA, i, j] = mat[template, ALPHA, i, j]
     if row_D.shape[0] > 0:
-        for i in range(n_in):
+        for i in range(mat.shape[2]):
             for j in range(n_in):
                 mat[k, D, i, j] = 0.0
                 mat[k, M, i, j] = 0.0
-            mat[k, D, i, i] = row_D[row, i]
-            mat[k, M, i, i] = math.sqrt(row_D[row, i])
-    for r in range(n_in):
-        for m in range(r, n_in):
+        for i in range(n_in):
+            mat[k, D, diag_row(mat, i), i] = row_D[row, i]
+            mat[k, M, diag_row(mat, i), i] = math.sqrt(row_D[row, i])
+    for r in range(mat.shape[2]):
+        for m in range(r if mat.shape[2] > 1 else 0, n_in):
             mat[k, LOG_ALPHA, r, m] = math.log(mat[k, ALPHA, r, m] + 1e-10)
     for i in range(n_in):
         vec[k, C, i] = x[i]
@@ -561,8 +585,8 @@ def prune(n_in, i_max, i_sec, mat, pvec, proj, vec, scal, nreg, count):
     tr_max = 0.0
     tr_sec = 0.0
     for i in range(n_in):
-        tr_max += mat[i_max, D, i, i]
-        tr_sec += mat[i_sec, D, i, i]
+        tr_max += mat[i_max, D, diag_row(mat, i), i]
+        tr_sec += mat[i_sec, D, diag_row(mat, i), i]
     victim = i_max if tr_max < tr_sec else i_sec
     remove_rf(n_in, victim, mat, pvec, proj, vec, scal, nreg, count)
 
@@ -631,7 +655,7 @@ def update_rows(dims, X, y, start, mat, pvec, proj, vec, scal, nreg, count, par,
             if diag_only:
                 for i in range(n_in):
                     d = x[i] - vec[k, C, i]
-                    q += mat[k, D, i, i] * d * d
+                    q += mat[k, D, 0, i] * d * d
             else:
                 for i in range(n_in):
                     acc = 0.0
@@ -783,11 +807,14 @@ def gather_trusted(mat, pvec, proj, vec, scal, nreg, count):
         for i in range(n_in):
             centre[t, i] = vec[k, C, i]
             centre_t[i, t] = vec[k, C, i]
-            diag_t[i, t] = mat[k, D, i, i]
+            diag_t[i, t] = mat[k, D, diag_row(mat, i), i]
             mean[t, i] = vec[k, MEAN_X, i]
             slope[t, i] = slopes_all[k, i]
             for j in range(n_in):
-                metric[t, i, j] = mat[k, D, i, j]
+                if mat.shape[2] > 1:
+                    metric[t, i, j] = mat[k, D, i, j]
+                else:
+                    metric[t, i, j] = mat[k, D, 0, i] if i == j else 0.0
     centre_t32, diag_t32, screen = screen_arrays(centre_t, diag_t)
     return keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen
 

@@ -17,6 +17,16 @@ _FLOAT64 = np.dtype(np.float64)
 _FLOAT_TYPES = (float, np.float64)
 
 
+def _full(mats: np.ndarray) -> np.ndarray:
+    """Metric arrays of shape (K, N, N) from either layout of the store (see ``_layout``)."""
+    if mats.shape[1] == mats.shape[2]:
+        return mats
+    full = np.zeros(mats.shape[:1] + mats.shape[2:] * 2)
+    idx = np.arange(mats.shape[2])
+    full[:, idx, idx] = mats[:, 0, :]
+    return full
+
+
 class _SingleCall:
     """The arguments of ``update_single`` but x and y, for one set of store arrays."""
 
@@ -359,7 +369,7 @@ class LWPR:
         self.n_features_in_ = n_in
         self.n_data_ = 0
         self._diag_only_fitted = bool(self.diag_only)
-        self.stores_ = [L.RFStore(n_in) for _ in range(n_out)]
+        self.stores_ = [L.RFStore(n_in, diagonal=self._diag_only_fitted) for _ in range(n_out)]
         self.__dict__["_checked"] = checked
 
     def _require_fitted(self) -> None:
@@ -399,8 +409,8 @@ class LWPR:
 
         return ReceptiveFields(
             center=ro(st.vec[:k, L.C] * norm),
-            D=ro(st.mat[:k, L.D] / np.outer(norm, norm)),
-            M=ro(st.mat[:k, L.M]),
+            D=ro(_full(st.mat[:k, L.D]) / np.outer(norm, norm)),
+            M=ro(_full(st.mat[:k, L.M])),
             n_proj=ro(st.nreg[:k]),
             U=ro(st.pvec[:k, L.U]),
             P=ro(st.pvec[:k, L.P]),
@@ -436,6 +446,11 @@ class LWPR:
 
     def __setstate__(self, state):
         self.__dict__.update(state)
+        if self.__dict__.get("_diag_only_fitted"):
+            for store in self.stores_:  # pickled before the diagonal layout: keep the diagonals
+                if store.mat.shape[2] > 1:
+                    store.mat = np.ascontiguousarray(np.diagonal(store.mat, axis1=2, axis2=3)[:, :, None, :])
+                    store._pack()
 
     # ------------------------------------------------------------------
     # learning
