@@ -479,7 +479,8 @@ def _predict_cached(dims, Z, start, slots, ws, mat, pvec, proj, vec, scal, nreg,
     """Eq. (9) from cached activations, with the arithmetic of predict_rows.
 
     Each field's offset, slope and mean are first packed into one row of a
-    small table, interleaved as they are read: the queries visit fields in
+    small table, interleaved as they are read (the first columns of
+    :func:`~lwprfq.lwpr._kernels.field_table`): the queries visit fields in
     no order, and one or two cache lines per field instead of four or five
     made this loop 1.3x faster on Table II's models.
     """
@@ -498,9 +499,6 @@ def _predict_cached(dims, Z, start, slots, ws, mat, pvec, proj, vec, scal, nreg,
         for e in range(start[row], start[row + 1]):
             k = slots[e]
             w = ws[e]
-            yk = table[k, 0]
-            for i in range(n_in):
-                yk += table[k, 1 + 2 * i] * (z[i] - table[k, 2 + 2 * i])
             sum_w += w
-            sum_wy += w * yk
+            sum_wy += w * K.affine_prediction(n_in, z, k, table)
         out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0

@@ -216,8 +216,8 @@ def test_float32_screen_keeps_every_field_inside_the_cut(cross_model):
     assert np.any((q64 < q_cut) & (q32 >= q_cut))
     dims, par = checked["dims"], checked["par"]
     screened, plain = np.empty(len(X)), np.empty(len(X))
-    assert K._predict_screened(dims, X, cutoff, *gathered[3:10], screen, par, screened) == len(X)
-    K._predict_mean(dims, X, 0, cutoff, *gathered[1:8], par, plain)
+    assert K._predict_screened(dims, X, cutoff, *gathered[8:12], par, screened) == len(X)
+    K._predict_mean(dims, X, 0, cutoff, *gathered[1:3], centre_t, diag_t, gathered[11], par, plain)
     assert np.array_equal(screened, plain)
 
 

@@ -778,8 +778,9 @@ def gather_trusted(mat, pvec, proj, vec, scal, nreg, count):
     """The trusted fields' centres, metrics and affine maps in small arrays.
 
     Prediction scans every trusted field for every query; gathering what it
-    reads into contiguous arrays (and field-contiguous ones for the
-    diagonal distances) once per model state makes that scan fast.
+    reads into contiguous arrays (field-contiguous ones for the diagonal
+    distances, one row per field for the sums: :func:`field_table`) once per
+    model state makes that scan fast.
     """
     n_in = vec.shape[2]
     K_all = count[N_RFS]
@@ -816,7 +817,68 @@ def gather_trusted(mat, pvec, proj, vec, scal, nreg, count):
                 else:
                     metric[t, i, j] = mat[k, D, 0, i] if i == j else 0.0
     centre_t32, diag_t32, screen = screen_arrays(centre_t, diag_t)
-    return keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen
+    table = field_table(centre_t, diag_t, mean, slope, beta0)
+    return keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen, table
+
+
+@inline
+def field_table(centre_t, diag_t, mean, slope, beta0):
+    """Each trusted field's numbers in one row, in the order a prediction reads them.
+
+    Columns: the offset beta0, the pairs (slope_i, mean_i) of the affine map
+    (read by :func:`affine_prediction`), then the pairs (c_i, D_ii) of the
+    diagonal distance (read by :func:`table_distance`).  The scans read a
+    field's numbers only when it may be active, which on the screen's models
+    is a few per cent of the fields in no order: from one row they take two
+    to five cache lines, from the five arrays they came from (the centres and
+    metrics field-contiguous, one line per input) up to 2 n_in + 5.  A
+    policy's rollouts on Table II's 4-noise models ran 1.2x faster so.
+    """
+    n_in, n_keep = centre_t.shape
+    table = np.empty((n_keep, 4 * n_in + 1))
+    for t in range(n_keep):
+        table[t, 0] = beta0[t]
+        for i in range(n_in):
+            table[t, 1 + 2 * i] = slope[t, i]
+            table[t, 2 + 2 * i] = mean[t, i]
+            table[t, 1 + 2 * n_in + 2 * i] = centre_t[i, t]
+            table[t, 2 + 2 * n_in + 2 * i] = diag_t[i, t]
+    return table
+
+
+@inline
+def affine_prediction(n_in, x, t, table):
+    """Field t's affine prediction at x from its row of a :func:`field_table` (the arithmetic of :func:`local_prediction`)."""
+    yk = table[t, 0]
+    for i in range(n_in):
+        yk += table[t, 1 + 2 * i] * (x[i] - table[t, 2 + 2 * i])
+    return yk
+
+
+@inline
+def table_distance(n_in, x, t, table):
+    """Field t's diagonal distance from its row of a :func:`field_table` (the arithmetic of :func:`diagonal_distance`)."""
+    q = 0.0
+    for i in range(n_in):
+        d = x[i] - table[t, 1 + 2 * n_in + 2 * i]
+        q += table[t, 2 + 2 * n_in + 2 * i] * d * d
+    return q
+
+
+@inline
+def add_field(n_in, x, t, q, q_cut, cutoff, kernel, table, sum_w, sum_wy):
+    """Eq. (9)'s sums with field t added when its activation exceeds ``cutoff``; (sum_w, sum_wy, 1 if added else 0).
+
+    The test is :func:`admit`'s and the sums are :func:`weighted_sums`', in
+    the same order, so a scan that adds the fields as it finds them gives the
+    bits of one that lists them first.
+    """
+    if q >= q_cut:
+        return sum_w, sum_wy, 0
+    w = activation(q, kernel)[0]
+    if w <= cutoff:
+        return sum_w, sum_wy, 0
+    return sum_w + w, sum_wy + w * affine_prediction(n_in, x, t, table), 1
 
 
 # Unit roundoff of float32, and the range in which the float32 screen's
@@ -887,7 +949,7 @@ def field_distances(n_in, x, centre_t, diag_t, qs, zero):
     The loop over fields is the inner one of the compiled code: the
     compiler vectorises it with the sum of each field in a register.  With
     float32 arrays and ``zero`` a float32, it runs twice the lanes per
-    instruction (the screen of :func:`screened_fields`).
+    instruction (the screen of :func:`screened_sums`).
     """
     for t in range(qs.shape[0]):
         qs[t] = diagonal_distance(n_in, x, t, centre_t, diag_t, zero)
@@ -916,7 +978,7 @@ def full_distance(n_in, x, t, centre, metric):
 
 
 def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32,
-                 screen, pvec, proj, scal, nreg, par, with_conf, out, conf):
+                 screen, table, pvec, proj, scal, nreg, par, with_conf, out, conf):
     """Eq. (9) for every row of normalised X, with confidence bounds.
 
     Takes the arrays of :func:`gather_trusted`.  The confidence bound follows
@@ -938,9 +1000,8 @@ def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, cent
         return
     start = 0
     if par[DIAG_ONLY] != 0.0 and beta0.shape[0] >= SCREEN_MIN_FIELDS:
-        start = _predict_screened(dims, X, cutoff, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen,
-                                  par, out)
-    _predict_mean(dims, X, start, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, par, out)
+        start = _predict_screened(dims, X, cutoff, centre_t32, diag_t32, screen, table, par, out)
+    _predict_mean(dims, X, start, cutoff, centre, metric, centre_t, diag_t, table, par, out)
 
 
 @inline
@@ -966,7 +1027,7 @@ def below(qs, bound, cand):
     this way the screen ran 1.15 to 1.3x faster on those models.  Where
     most fields pass (learnt metrics), the branch predicts well and the
     extra pass cost more than it saved (0.75 to 0.85x on mountain car's
-    models), so :func:`active_fields` keeps its branch.
+    models), so the plain scan keeps its branch.
     """
     c = 0
     for t in range(qs.shape[0]):
@@ -989,25 +1050,28 @@ def admit(t, q, q_cut, cutoff, kernel, act, act_w, m):
 
 
 @inline
-def screened_fields(n_in, x, q_screen, q_cut, cutoff, kernel, centre_t, diag_t, act, act_w, centre_t32, diag_t32, x32, qs32,
-                    cand):
-    """:func:`active_fields` for a diagonal metric, through the float32 screen.
+def screened_sums(n_in, x, q_screen, q_cut, cutoff, kernel, table, centre_t32, diag_t32, x32, qs32, cand):
+    """Eq. (9)'s sums at x for a diagonal metric, through the float32 screen; (sum_w, sum_wy, active fields).
 
     A field whose float32 distance exceeds the cut by more than the bound on
     its rounding error (:func:`screen_margin`, in ``q_screen``) cannot be
     active; every other field's distance is computed again in float64 with
-    the arithmetic of :func:`active_fields`, so the active fields and their
-    weights are the same bit for bit.  The screen runs twice the lanes per
-    instruction.
+    the arithmetic of :func:`active_fields`, so the active fields, their
+    weights and the sums are the same bit for bit.  The screen runs twice
+    the lanes per instruction.
     """
     for i in range(n_in):
         x32[i] = np.float32(x[i])
     field_distances(n_in, x32, centre_t32, diag_t32, qs32, np.float32(0.0))
+    sum_w = 0.0
+    sum_wy = 0.0
     m = 0
     for j in range(below(qs32, q_screen, cand)):
         t = cand[j]
-        m = admit(t, diagonal_distance(n_in, x, t, centre_t, diag_t, 0.0), q_cut, cutoff, kernel, act, act_w, m)
-    return m
+        sum_w, sum_wy, added = add_field(n_in, x, t, table_distance(n_in, x, t, table), q_cut, cutoff, kernel, table,
+                                         sum_w, sum_wy)
+        m += added
+    return sum_w, sum_wy, m
 
 
 @inline
@@ -1048,38 +1112,50 @@ SCREEN_MIN_FIELDS = 64
 
 
 @jit
-def _predict_screened(dims, X, cutoff, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen, par, out):
+def _predict_screened(dims, X, cutoff, centre_t32, diag_t32, screen, table, par, out):
     """:func:`_predict_mean` through the float32 screen, for as long as it pays; returns the first row not done.
 
     Compiled apart from the plain loop, which it would otherwise slow down.
     """
     n_in = len(dims)
-    _, kernel, q_cut, _, act, act_w = scan_setup(par, cutoff, beta0.shape[0])
+    n_fields = table.shape[0]
+    kernel = int(par[KERNEL])
+    q_cut = q_limit(cutoff, kernel)
     x32 = np.empty(n_in, dtype=np.float32)
-    qs32 = np.empty(beta0.shape[0], dtype=np.float32)
-    cand = np.empty(beta0.shape[0], dtype=np.int64)  # the fields the screen passes (see below)
+    qs32 = np.empty(n_fields, dtype=np.float32)
+    cand = np.empty(n_fields, dtype=np.int64)  # the fields the screen passes (see below)
     n_active = 0
     for row in range(X.shape[0]):
         x = X[row]
         margin = screen_margin(n_in, x, q_cut, screen)
-        if margin < 0.0 or 4 * n_active > row * beta0.shape[0]:
+        if margin < 0.0 or 4 * n_active > row * n_fields:
             return row
-        m = screened_fields(n_in, x, q_cut + margin, q_cut, cutoff, kernel, centre_t, diag_t, act, act_w,
-                            centre_t32, diag_t32, x32, qs32, cand)
+        sum_w, sum_wy, m = screened_sums(n_in, x, q_cut + margin, q_cut, cutoff, kernel, table, centre_t32, diag_t32,
+                                         x32, qs32, cand)
         n_active += m
-        sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
         out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0
     return X.shape[0]
 
 
 @jit
-def _predict_mean(dims, X, start, cutoff, centre, metric, mean, slope, beta0, centre_t, diag_t, par, out):
+def _predict_mean(dims, X, start, cutoff, centre, metric, centre_t, diag_t, table, par, out):
+    """Eq. (9) for rows ``start, start+1, ...``: every field's distance, each active one added as it is found.
+
+    Adding the fields as the scan finds them, from the rows of ``table``,
+    rather than listing them first and then summing from three arrays: 1.5x
+    on mountain car's learnt-D models (75 fields per action), same bits.
+    """
     n_in = len(dims)
-    diag_only, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, beta0.shape[0])
+    diag_only, kernel, q_cut, qs, _, _ = scan_setup(par, cutoff, table.shape[0])
     for row in range(start, X.shape[0]):
         x = X[row]
-        m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w)
-        sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
+        if diag_only:
+            field_distances(n_in, x, centre_t, diag_t, qs, 0.0)
+        sum_w = 0.0
+        sum_wy = 0.0
+        for t in range(table.shape[0]):
+            q = qs[t] if diag_only else full_distance(n_in, x, t, centre, metric)
+            sum_w, sum_wy, _ = add_field(n_in, x, t, q, q_cut, cutoff, kernel, table, sum_w, sum_wy)
         out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0
 
 
