@@ -479,8 +479,8 @@ def _predict_cached(dims, Z, start, slots, ws, mat, pvec, proj, vec, scal, nreg,
     """Eq. (9) from cached activations, with the arithmetic of predict_rows.
 
     Each field's offset, slope and mean are first packed into one row of a
-    small table, interleaved as they are read (the first columns of
-    :func:`~lwprfq.lwpr._kernels.field_table`): the queries visit fields in
+    small table, interleaved as they are read (the first columns of the
+    field table of :func:`~lwprfq.lwpr._kernels.gather_trusted`): the queries visit fields in
     no order, and one or two cache lines per field instead of four or five
     made this loop 1.3x faster on Table II's models.
     """

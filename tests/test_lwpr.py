@@ -198,7 +198,7 @@ def test_float32_screen_keeps_every_field_inside_the_cut(cross_model):
     store = cross_model.stores_[0]
     checked = cross_model._ensure_checked()
     gathered = K.gather_trusted(*store.arrays())
-    centre_t, diag_t, screen = gathered[6], gathered[7], gathered[10]
+    centre_t, diag_t, screen = gathered[3], gathered[4], gathered[7]
     assert screen[-1] == 1.0  # the screen applies to this model
     cutoff = 0.001
     q_cut = K.q_limit(cutoff, 0)
@@ -209,15 +209,15 @@ def test_float32_screen_keeps_every_field_inside_the_cut(cross_model):
     X = centre_t.T[:, None, :] + np.sqrt(q_cut * (1 + rel)[None, :, None] / diag_t.T[:, None, :]) * v
     X = np.ascontiguousarray(X.reshape(-1, 2))
     # the float32 distances alone would drop fields inside the cut: the margin is needed
-    d32 = X.astype(np.float32)[:, :, None] - gathered[8][None]
-    q32 = gathered[9][0] * d32[:, 0] ** 2 + gathered[9][1] * d32[:, 1] ** 2
+    d32 = X.astype(np.float32)[:, :, None] - gathered[5][None]
+    q32 = gathered[6][0] * d32[:, 0] ** 2 + gathered[6][1] * d32[:, 1] ** 2
     d64 = X[:, :, None] - centre_t[None]
     q64 = diag_t[0] * d64[:, 0] ** 2 + diag_t[1] * d64[:, 1] ** 2
     assert np.any((q64 < q_cut) & (q32 >= q_cut))
     dims, par = checked["dims"], checked["par"]
     screened, plain = np.empty(len(X)), np.empty(len(X))
-    assert K._predict_screened(dims, X, cutoff, *gathered[8:12], par, screened) == len(X)
-    K._predict_mean(dims, X, 0, cutoff, *gathered[1:3], centre_t, diag_t, gathered[11], par, plain)
+    assert K._predict_screened(dims, X, cutoff, *gathered[5:9], par, screened) == len(X)
+    K._predict_mean(dims, X, 0, cutoff, *gathered[1:5], gathered[8], par, plain)
     assert np.array_equal(screened, plain)
 
 

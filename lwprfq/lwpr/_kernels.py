@@ -779,7 +779,7 @@ def gather_trusted(mat, pvec, proj, vec, scal, nreg, count):
 
     Prediction scans every trusted field for every query; gathering what it
     reads into contiguous arrays (field-contiguous ones for the diagonal
-    distances, one row per field for the sums: :func:`field_table`) once per
+    distances, one row per field for the sums: the field table, below) once per
     model state makes that scan fast.
     """
     n_in = vec.shape[2]
@@ -797,67 +797,59 @@ def gather_trusted(mat, pvec, proj, vec, scal, nreg, count):
             t += 1
     centre = np.empty((n_keep, n_in))
     metric = np.empty((n_keep, n_in, n_in))
-    mean = np.empty((n_keep, n_in))
-    slope = np.empty((n_keep, n_in))
-    beta0 = np.empty(n_keep)
     centre_t = np.empty((n_in, n_keep))
     diag_t = np.empty((n_in, n_keep))
+    table = np.empty((n_keep, 4 * n_in + 1))  # the field table (see below)
     for t in range(n_keep):
         k = keep[t]
-        beta0[t] = scal[k, BETA0]
+        table[t, 0] = scal[k, BETA0]
         for i in range(n_in):
             centre[t, i] = vec[k, C, i]
             centre_t[i, t] = vec[k, C, i]
             diag_t[i, t] = mat[k, D, diag_row(mat, i), i]
-            mean[t, i] = vec[k, MEAN_X, i]
-            slope[t, i] = slopes_all[k, i]
+            table[t, 1 + 2 * i] = slopes_all[k, i]
+            table[t, 2 + 2 * i] = vec[k, MEAN_X, i]
+            table[t, 1 + 2 * n_in + 2 * i] = centre_t[i, t]
+            table[t, 2 + 2 * n_in + 2 * i] = diag_t[i, t]
             for j in range(n_in):
                 if mat.shape[2] > 1:
                     metric[t, i, j] = mat[k, D, i, j]
                 else:
                     metric[t, i, j] = mat[k, D, 0, i] if i == j else 0.0
     centre_t32, diag_t32, screen = screen_arrays(centre_t, diag_t)
-    table = field_table(centre_t, diag_t, mean, slope, beta0)
-    return keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32, screen, table
+    return keep, centre, metric, centre_t, diag_t, centre_t32, diag_t32, screen, table
 
 
-@inline
-def field_table(centre_t, diag_t, mean, slope, beta0):
-    """Each trusted field's numbers in one row, in the order a prediction reads them.
-
-    Columns: the offset beta0, the pairs (slope_i, mean_i) of the affine map
-    (read by :func:`affine_prediction`), then the pairs (c_i, D_ii) of the
-    diagonal distance (read by :func:`table_distance`).  The scans read a
-    field's numbers only when it may be active, which on the screen's models
-    is a few per cent of the fields in no order: from one row they take two
-    to five cache lines, from the five arrays they came from (the centres and
-    metrics field-contiguous, one line per input) up to 2 n_in + 5.  A
-    policy's rollouts on Table II's 4-noise models ran 1.2x faster so.
-    """
-    n_in, n_keep = centre_t.shape
-    table = np.empty((n_keep, 4 * n_in + 1))
-    for t in range(n_keep):
-        table[t, 0] = beta0[t]
-        for i in range(n_in):
-            table[t, 1 + 2 * i] = slope[t, i]
-            table[t, 2 + 2 * i] = mean[t, i]
-            table[t, 1 + 2 * n_in + 2 * i] = centre_t[i, t]
-            table[t, 2 + 2 * n_in + 2 * i] = diag_t[i, t]
-    return table
+# The field table of gather_trusted holds each trusted field's numbers in one
+# row, in the order a prediction reads them.  Columns: the offset beta0, the
+# pairs (slope_i, mean_i) of the affine map yk = beta0 + slope . (x - mean)
+# (read by affine_prediction, mean_i by table_mean), then the pairs (c_i, D_ii)
+# of the diagonal distance (read by table_distance).  The scans read a field's
+# numbers only when it may be active, which on the screen's models is a few
+# per cent of the fields in no order: from one row they take two to five cache
+# lines, from the five arrays they once came from (the centres and metrics
+# field-contiguous, one line per input) up to 2 n_in + 5.  A policy's rollouts
+# on Table II's 4-noise models ran 1.2x faster so.
 
 
 @inline
 def affine_prediction(n_in, x, t, table):
-    """Field t's affine prediction at x from its row of a :func:`field_table` (the arithmetic of :func:`local_prediction`)."""
+    """Field t's affine prediction at x, from its row of the field table (see :func:`local_slopes`)."""
     yk = table[t, 0]
     for i in range(n_in):
-        yk += table[t, 1 + 2 * i] * (x[i] - table[t, 2 + 2 * i])
+        yk += table[t, 1 + 2 * i] * (x[i] - table_mean(table, t, i))
     return yk
 
 
 @inline
+def table_mean(table, t, i):
+    """Input i of field t's mean, from the field table."""
+    return table[t, 2 + 2 * i]
+
+
+@inline
 def table_distance(n_in, x, t, table):
-    """Field t's diagonal distance from its row of a :func:`field_table` (the arithmetic of :func:`diagonal_distance`)."""
+    """Field t's diagonal distance from its row of the field table (the arithmetic of :func:`diagonal_distance`)."""
     q = 0.0
     for i in range(n_in):
         d = x[i] - table[t, 1 + 2 * n_in + 2 * i]
@@ -977,8 +969,8 @@ def full_distance(n_in, x, t, centre, metric):
     return q
 
 
-def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t, centre_t32, diag_t32,
-                 screen, table, pvec, proj, scal, nreg, par, with_conf, out, conf):
+def predict_rows(dims, X, cutoff, keep, centre, metric, centre_t, diag_t, centre_t32, diag_t32, screen, table,
+                 pvec, proj, scal, nreg, par, with_conf, out, conf):
     """Eq. (9) for every row of normalised X, with confidence bounds.
 
     Takes the arrays of :func:`gather_trusted`.  The confidence bound follows
@@ -995,11 +987,11 @@ def predict_rows(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, cent
     screen whether or not they ran.
     """
     if with_conf:
-        _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
+        _predict_with_conf(dims, X, cutoff, keep, centre, metric, centre_t, diag_t, table,
                            pvec, proj, scal, nreg, par, out, conf)
         return
     start = 0
-    if par[DIAG_ONLY] != 0.0 and beta0.shape[0] >= SCREEN_MIN_FIELDS:
+    if par[DIAG_ONLY] != 0.0 and table.shape[0] >= SCREEN_MIN_FIELDS:
         start = _predict_screened(dims, X, cutoff, centre_t32, diag_t32, screen, table, par, out)
     _predict_mean(dims, X, start, cutoff, centre, metric, centre_t, diag_t, table, par, out)
 
@@ -1075,22 +1067,13 @@ def screened_sums(n_in, x, q_screen, q_cut, cutoff, kernel, table, centre_t32, d
 
 
 @inline
-def local_prediction(n_in, x, t, beta0, slope, mean):
-    """Field t's affine prediction at x (see :func:`local_slopes`)."""
-    yk = beta0[t]
-    for i in range(n_in):
-        yk += slope[t, i] * (x[i] - mean[t, i])
-    return yk
-
-
-@inline
-def weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean):
+def weighted_sums(n_in, x, m, act, act_w, table):
     """Sum of the active fields' weights, and of their weighted predictions."""
     sum_w = 0.0
     sum_wy = 0.0
     for e in range(m):
         sum_w += act_w[e]
-        sum_wy += act_w[e] * local_prediction(n_in, x, act[e], beta0, slope, mean)
+        sum_wy += act_w[e] * affine_prediction(n_in, x, act[e], table)
     return sum_w, sum_wy
 
 
@@ -1160,7 +1143,7 @@ def _predict_mean(dims, X, start, cutoff, centre, metric, centre_t, diag_t, tabl
 
 
 @jit
-def _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0, centre_t, diag_t,
+def _predict_with_conf(dims, X, cutoff, keep, centre, metric, centre_t, diag_t, table,
                        pvec, proj, scal, nreg, par, out, conf):
     n_in = len(dims)
     diag_only, kernel, q_cut, qs, act, act_w = scan_setup(par, cutoff, keep.shape[0])
@@ -1170,7 +1153,7 @@ def _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0
     for row in range(X.shape[0]):
         x = X[row]
         m = active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, centre_t, diag_t, qs, act, act_w)
-        sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, beta0, slope, mean)
+        sum_w, sum_wy = weighted_sums(n_in, x, m, act, act_w, table)
         if sum_w == 0.0:
             out[row] = 0.0
             conf[row] = 1e20
@@ -1181,11 +1164,11 @@ def _predict_with_conf(dims, X, cutoff, keep, centre, metric, mean, slope, beta0
         for e in range(m):
             t = act[e]
             w = act_w[e]
-            yk = local_prediction(n_in, x, t, beta0, slope, mean)
+            yk = affine_prediction(n_in, x, t, table)
             k = keep[t]
             nu = n_used(k, nreg, proj, n_in)
             for i in range(n_in):
-                dx[i] = x[i] - mean[t, i]
+                dx[i] = x[i] - table_mean(table, t, i)
             project(n_in, k, dx, pvec, nu, s, xu)
             ss = 0.0
             for j in range(nu):
