@@ -1,28 +1,41 @@
 """Test-session setup shared by tests/ and the notebooks run by nbval.
 
-The notebooks run the paper's experiments; under the test-suite they must
-recompute them, not reload the records committed under data/results.  Unless
-the caller chose a folder, every session therefore gets an empty one, which
-the notebooks' kernels inherit through the environment.
+The notebooks read the committed records; under the test-suite they must
+compute nothing.  Every session therefore gets a scratch copy of
+``data/results`` (so that nothing the notebooks do can write into the
+repository) and ``LWPRFQ_REQUIRE_RECORDS=1``: a notebook that asks for a
+record missing from that copy fails, naming the record and the command
+that computes it (``lwprfq.experiments.runner.MissingRecordsError``).
+The notebooks' kernels and the xdist workers inherit both variables, and
+the OpenBLAS kernels pinned here before numpy loads.  A caller that sets
+``LWPRFQ_RESULTS`` keeps its own folder.
+
+The recomputation lives in one test, ``tests/test_check_tiers.py``: the
+quick tier of ``reproduce --check``, or the full tier with
+``LWPRFQ_FULL_CHECK=1``.
 
 The suite runs on two pytest-xdist workers (``-n 2`` in pyproject.toml):
-all notebooks go to one worker, in order, since later notebooks read the
-records earlier ones computed; the tests share the other.  The tests'
-single process (most of it numba compiling kernels) then overlaps the
-notebooks' experiments instead of leaving a core idle.  The workers
-inherit the results folder chosen here, before they start, and the
-OpenBLAS kernels that importing lwprfq pins (see ``lwprfq._openblas``).
+all notebooks go to one worker, in order; the tests share the other.
 """
 
 import os
+import shutil
 import tempfile
+from pathlib import Path
 
 import pytest
 
-import lwprfq  # noqa: F401 -- pins OpenBLAS's kernels in the environment the workers and kernels inherit
+from lwprfq._openblas import pin_kernels
+
+pin_kernels()  # before numpy loads, for this process, the workers and the notebooks' kernels
+
+COMMITTED = Path(__file__).resolve().parent / "data" / "results"
 
 if not os.environ.get("LWPRFQ_RESULTS"):
-    os.environ["LWPRFQ_RESULTS"] = tempfile.mkdtemp(prefix="lwprfq-results-")
+    scratch = Path(tempfile.mkdtemp(prefix="lwprfq-results-")) / "results"
+    shutil.copytree(COMMITTED, scratch)
+    os.environ["LWPRFQ_RESULTS"] = str(scratch)
+os.environ.setdefault("LWPRFQ_REQUIRE_RECORDS", "1")
 
 
 @pytest.hookimpl(tryfirst=True)

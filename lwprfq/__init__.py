@@ -3,41 +3,41 @@
 A reference implementation of "A Non-Parametric Approach to Approximate
 Dynamic Programming": LWPR, the benchmark environments, Fitted-Q in its
 three variants, the paper's evaluation criteria and its experiments.
+
+Importing the package has no side effects and loads nothing heavy: the
+names below are imported on first use.  (The OpenBLAS kernels that LSPI's
+records need are pinned by the command line and by the experiments'
+runner for the workers it starts, not here: see ``lwprfq._openblas``.)
 """
 
-# Before anything loads numpy: the OpenBLAS kernels the records were made with (see _openblas).
-from ._openblas import pin_kernels
-
-pin_kernels()
+from importlib import import_module
 
 from ._version import __version__
-from .envs import InvertedPendulum, MountainCar, NoiseProblem, Product, pendulum_with_noise
-from .evaluation import average_length, bellman_residual, random_policy, steps_to_goal
-from .exceptions import NotFittedError
-from .fitted_q import FittedQ, OnlineFittedQ
-from .lwpr import LWPR, ReceptiveFields
-from .regressors import LWPRRegressor, Tabular
-from .transitions import Transitions, load_transitions, random_trajectories
 
-__all__ = [
-    "FittedQ",
-    "InvertedPendulum",
-    "LWPR",
-    "LWPRRegressor",
-    "MountainCar",
-    "NoiseProblem",
-    "NotFittedError",
-    "OnlineFittedQ",
-    "Product",
-    "ReceptiveFields",
-    "Tabular",
-    "Transitions",
-    "__version__",
-    "average_length",
-    "bellman_residual",
-    "load_transitions",
-    "pendulum_with_noise",
-    "random_policy",
-    "random_trajectories",
-    "steps_to_goal",
-]
+#: public name -> the module that defines it
+_EXPORTS = {
+    "InvertedPendulum": "envs", "MountainCar": "envs", "NoiseProblem": "envs", "Product": "envs",
+    "pendulum_with_noise": "envs",
+    "average_length": "evaluation", "bellman_residual": "evaluation", "random_policy": "evaluation",
+    "steps_to_goal": "evaluation",
+    "NotFittedError": "exceptions",
+    "FittedQ": "fitted_q", "OnlineFittedQ": "fitted_q",
+    "LWPR": "lwpr", "ReceptiveFields": "lwpr",
+    "LWPRRegressor": "regressors", "Tabular": "regressors",
+    "Transitions": "transitions", "load_transitions": "transitions", "random_trajectories": "transitions",
+}
+
+__all__ = sorted(_EXPORTS) + ["__version__"]
+
+
+def __getattr__(name):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'lwprfq' has no attribute {name!r}")
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -1,16 +1,28 @@
 """Command line of lwprfq.
 
-``python -m lwprfq bench``               LWPR and Fitted-Q benchmarks
-``python -m lwprfq reproduce``           compute the records not yet on disk, then the figures
-``python -m lwprfq reproduce --check``   recompute committed records elsewhere and compare
-``python -m lwprfq figures``             rewrite paper_figures/ from the records (seconds)
+``python -m lwprfq reproduce``                   compute the records not yet on disk, then the figures
+``python -m lwprfq reproduce --check --quick``   recompute one record of every kind of run and compare (minutes)
+``python -m lwprfq reproduce --check``           recompute every committed record and compare (about 36 minutes)
+``python -m lwprfq figures``                     rewrite paper_figures/ and the README's results (seconds)
+``python -m lwprfq bench``                       LWPR and Fitted-Q benchmarks
+
+The command line pins OpenBLAS's kernels (see :mod:`lwprfq._openblas`)
+before anything loads numpy, so that LSPI's records come out as committed;
+a plain ``import lwprfq`` leaves the process alone.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
-from pathlib import Path
+from ._openblas import pin_kernels
+
+pin_kernels()  # before numpy loads: this process and the workers it starts use the records' kernels
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+#: The checkout this package lives in: its committed figures and README.
+CHECKOUT = Path(__file__).resolve().parents[1]
 
 
 def main(argv=None) -> int:
@@ -18,30 +30,40 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.command == "bench":
         return _bench(args)
-    from .experiments import EXPERIMENTS
+    from .experiments import EXPERIMENTS, left_out
     from .experiments.records import RecordError
 
+    _validate(parser, args, EXPERIMENTS)
+    for line in left_out(args.results):
+        print(line, file=sys.stderr)
+    names = getattr(args, "experiments", None) or list(EXPERIMENTS)
     if args.command == "reproduce":
-        names = args.experiments or list(EXPERIMENTS)
-        unknown = set(names) - set(EXPERIMENTS)
-        if unknown:
-            parser.error(f"unknown experiment(s) {sorted(unknown)}; choose from {sorted(EXPERIMENTS)}")
-        if args.sample is not None and not args.check:
-            parser.error("--sample goes with --check")
         if args.check:
             return _check(names, args)
         if args.fresh:
             _require_fresh_folder(parser, args.results)
         print(_reproduce(names, args.n_jobs, args.results, args.recompute_stale), flush=True)
+    out, readme = _figures_target(args, names, EXPERIMENTS)
+    if out is None:
+        print("figures not written: this run covered some experiments only, and the committed figures are drawn "
+              "from all of them; `python -m lwprfq figures` rewrites them, or give --out DIR")
+        return 0
     try:
-        return _figures(EXPERIMENTS, args.results, args.out)
+        return _figures(EXPERIMENTS, args.results, out, readme)
     except RecordError as err:
         print(f"figures not written: {err}", file=sys.stderr)
         return 1
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a refusal in one line (``python -m lwprfq reproduce: error: ...``) and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (--help lists the options)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m lwprfq", description="Fitted-Q iteration with LWPR")
+    parser = _Parser(prog="python -m lwprfq", description="Fitted-Q iteration with LWPR")
     sub = parser.add_subparsers(dest="command", required=True)
     bench = sub.add_parser("bench", help="LWPR accuracy and throughput, Fitted-Q timings")
     bench.add_argument("tasks", nargs="*", help="LWPR tasks, fitted_q, learning_d, trees or trees_iterations "
@@ -51,12 +73,15 @@ def _parser() -> argparse.ArgumentParser:
                        ("figures", "write tables and figures from the records")):
         p = sub.add_parser(name, help=text)
         p.add_argument("--results", default=None, help="records folder (default data/results)")
-        p.add_argument("--out", default="paper_figures", help="output folder (default paper_figures)")
+        p.add_argument("--out", default=None, help="output folder (default: paper_figures/ for the committed "
+                       "records, <results>/paper_figures for another folder)")
         if name == "reproduce":
             p.add_argument("experiments", nargs="*", help="experiments to run (default: all)")
-            p.add_argument("--n-jobs", type=int, default=2, help="joblib workers (default 2)")
+            p.add_argument("--n-jobs", type=int, default=2, help="joblib workers (default 2; -1: one per core)")
             p.add_argument("--check", action="store_true", help="recompute the records into a scratch folder and "
-                           "compare them with those in --results; exit 1 if any differ")
+                           "compare them with those in --results; exit 1 if any differ or none was compared")
+            p.add_argument("--quick", action="store_true", help="with --check: one record of every kind of run, "
+                           "at its cheapest setting (the tier CI runs; minutes)")
             p.add_argument("--sample", type=int, default=None, metavar="K",
                            help="with --check: K records per experiment, a seeded choice")
             p.add_argument("--fresh", action="store_true", help="recompute everything into --results, which must be "
@@ -66,9 +91,57 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _validate(parser, args, experiments) -> None:
+    """Refuse, with one line and exit status 2, arguments that make no sense together or alone."""
+    reads_only = args.command == "figures" or args.check
+    if args.results is not None and reads_only and not Path(args.results).is_dir():
+        parser.error(f"--results {args.results}: no such folder")
+    if args.command != "reproduce":
+        return
+    unknown = sorted(set(args.experiments) - set(experiments))
+    if unknown:
+        parser.error(f"unknown experiment(s) {unknown}; choose from {sorted(experiments)}")
+    if args.n_jobs == 0 or args.n_jobs < -1:
+        parser.error(f"--n-jobs {args.n_jobs}: give a positive number of workers, or -1 for one per core")
+    if (args.sample is not None or args.quick) and not args.check:
+        parser.error("--sample and --quick go with --check")
+    if args.sample is not None and args.sample < 1:
+        parser.error(f"--sample {args.sample}: give a positive number of records per experiment")
+    if args.quick and args.sample is not None:
+        parser.error("--quick and --sample choose the records two ways; give one")
+    if args.check and (args.fresh or args.recompute_stale):
+        parser.error("--check only reads --results; --fresh and --recompute-stale write there")
+
+
+def _figures_target(args, names, experiments):
+    """Where the figures go, and whether the README's results follow: (folder or None, bool).
+
+    Only the committed records, every experiment of them, and the default
+    output rewrite ``paper_figures/`` and the README.  Another results
+    folder draws beside itself (or into ``--out``); a run of some
+    experiments on the committed records draws nothing unless given
+    ``--out``.
+    """
+    from .experiments.records import DEFAULT_RESULTS, default_results_dir
+
+    results = Path(args.results) if args.results is not None else default_results_dir()
+    committed = results.resolve() == DEFAULT_RESULTS.resolve()
+    everything = set(names) == set(experiments)
+    if args.out is not None:
+        out = Path(args.out)
+        return out, committed and everything and out.resolve() == (CHECKOUT / "paper_figures").resolve()
+    if not committed:
+        return results / "paper_figures", False
+    if not everything:
+        return None, False
+    return CHECKOUT / "paper_figures", True
+
+
 def _bench(args) -> int:
     from . import bench as b
 
+    if args.seeds < 1:
+        _parser().exit(2, f"python -m lwprfq bench: error: --seeds {args.seeds}: give a positive number of seeds\n")
     others = ("fitted_q", "learning_d", "trees", "trees_iterations")
     lwpr_tasks = [t for t in args.tasks if t not in others]
     if lwpr_tasks or not args.tasks:
@@ -108,9 +181,12 @@ def _reproduce(names, n_jobs, results_dir, recompute_stale=False) -> str:
         rows.append(f"{experiment:<36}{e['found']:>7}{e['stale']:>7}{e['damaged']:>9}{e['computed']:>10}"
                     f"{e['task_seconds']:>9.0f}{e['finished']:>11.0f}")
     busy = sum(e["task_seconds"] for e in stats.values())
-    if not any(e["computed"] for e in stats.values()):
+    found = sum(e["found"] for e in stats.values())
+    computed = sum(e["computed"] for e in stats.values())
+    rows.append(f"{found + computed} records of {len(names)} experiment(s): {found} found on disk, {computed} computed")
+    if not computed:
         rows.append("nothing was computed: every record was found on disk. To rerun and compare with them: "
-                    "python -m lwprfq reproduce --check [--sample K]")
+                    "python -m lwprfq reproduce --check [--quick]")
     rows.append(f"total: {wall:.0f} s of wall time on {n_jobs} workers; task time / wall time = "
                 f"{busy / wall if wall > 0 else 0.0:.2f}")
     return "\n".join(rows)
@@ -121,14 +197,14 @@ def _check(names, args) -> int:
     from .experiments.audit import check
 
     groups = experiment_groups(names)
-    report = check(groups, args.results, args.sample, args.n_jobs)
+    report = check(groups, args.results, args.sample, args.n_jobs, quick=args.quick)
     print("\n".join(report.lines()), flush=True)
     return 0 if report.ok else 1
 
 
-def _figures(experiments, results_dir, out) -> int:
+def _figures(experiments, results_dir, out, readme: bool) -> int:
     from .experiments.audit import stale_records
-    from .figures import update_readme, write_all
+    from .reporting.files import update_readme, write_all
 
     written = write_all(results_dir, out)
     print(f"wrote {len(written)} files to {out}/")
@@ -136,7 +212,7 @@ def _figures(experiments, results_dir, out) -> int:
         for folder, paths in stale_records(experiment.groups(), results_dir).items():
             print(f"note: {len(paths)} record(s) of {folder} were made under other protocol constants than this "
                   f"code's; `python -m lwprfq reproduce --recompute-stale {name}` recomputes them", file=sys.stderr)
-    if out == "paper_figures" and update_readme("README.md", results_dir):
+    if readme and update_readme(CHECKOUT / "README.md", results_dir):
         print("updated the results section of README.md")
     return 0
 

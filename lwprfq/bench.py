@@ -16,16 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lwpr import LWPR
-from .lwpr._kernels import W_UPDATE
-
-
-def cross2d(X: np.ndarray) -> np.ndarray:
-    """The "cross" function of Vijayakumar et al. (2005) of the first two inputs."""
-    x1, x2 = X[:, 0], X[:, 1]
-    return np.maximum.reduce(
-        [np.exp(-10 * x1**2), np.exp(-50 * x2**2), 1.25 * np.exp(-5 * (x1**2 + x2**2))]
-    )
+from .datasets import cross2d
+from .lwpr import LWPR, W_UPDATE
 
 
 @dataclass(frozen=True)

@@ -31,10 +31,11 @@ class Iteration:
     measured: dict = field(default_factory=dict)  #: what the callback returned
 
 
-class _QBase:
-    """Shared parts: parameters, normalisation, Q evaluation, stopping.
+class QLearner:
+    """The base of every batch Q-learner here (:class:`FittedQ`, :class:`OnlineFittedQ`, LSPI).
 
-    A subclass sets its fitted state (``_fitted_attribute``) and
+    Shared parts: parameters, normalisation, Q evaluation, stopping.  A new
+    method plugs in by subclassing it: a subclass sets its fitted state (``_fitted_attribute``) and
     ``n_actions_``/``state_dim_`` in ``fit``, and computes Q on normalised
     states in ``_q_normalised``; the rest -- checks, greedy policy, the
     iteration history and the stopping rules -- is shared.
@@ -137,7 +138,7 @@ class _QBase:
         return self.stopped_by_ is not None
 
 
-class FittedQ(_QBase):
+class FittedQ(QLearner):
     """Fitted-Q iteration with one regressor per action (section II.B).
 
     Q_0 = 0.  Iteration N computes the targets ``r + gamma max_a
@@ -149,28 +150,30 @@ class FittedQ(_QBase):
 
     Parameters
     ----------
-    regressor : callable n_in -> regressor, optional
-        Factory of the per-action regressors (``fit``/``predict``); defaults
-        to :class:`~lwprfq.regressors.LWPRRegressor` (constant D, d = 25).
-    gamma : float in [0, 1)
-    max_iterations : int
-    tol : float or None
+    regressor : callable n_in -> regressor, default=None
+        Factory of the per-action regressors (``fit``/``predict``); None
+        means :class:`~lwprfq.regressors.LWPRRegressor` (constant D, d = 25).
+    gamma : float in [0, 1), default=0.95
+        Discount factor.
+    max_iterations : int, default=200
+        Iterations at most.
+    tol : float or None, default=None
         Sup-norm threshold of the change in Q; None disables it.
-    normalize : bool
+    normalize : bool, default=True
         Standardise inputs with the training states' mean and deviation.
-    cache_structure : bool
+    cache_structure : bool, default=True
         With constant-D LWPR (the paper's first variant) the receptive
         fields are the same at every iteration; learn them once and replay
         only the local regressions.  The models are identical bit for bit
         to those fitted afresh, and an iteration is several times faster.
-    init_D_rows : callable, optional
+    init_D_rows : callable, default=None
         ``init_D_rows(iteration, action, X, previous_model) -> array or None``:
         per-sample initial metrics for the LWPR model of ``action`` (X are
         that action's normalised training states, ``previous_model`` its
         model of the last iteration, None at the first).  This is how the
         D-initialisation heuristic of section VI plugs in (see
         :mod:`lwprfq.heuristics`).  With a constant D it is asked once.
-    action_input : bool
+    action_input : bool, default=False
         Learn one regressor on (state, action index) pairs instead of one
         per action -- the action as an input, as Ernst et al. (2005) do with
         trees (see :mod:`lwprfq.baselines`); the factory is asked for
@@ -185,8 +188,29 @@ class FittedQ(_QBase):
         absent from the data: its Q is 0); with ``action_input`` the one
         joint regressor.
     history_ : list of :class:`Iteration`
+        One entry per iteration: its change of Q, time, fields and measurements.
     n_iterations_ : int
+        Iterations run.
     stopped_by_ : {"max_iterations", "tol", "callback"}
+        What ended the loop.
+
+    Examples
+    --------
+    Constant-D Fitted-Q on random mountain-car trajectories, then its greedy
+    policy from 100 starts (E[n], and the share of starts reaching the goal):
+
+    >>> import numpy as np
+    >>> from lwprfq import FittedQ, LWPRRegressor, MountainCar, random_trajectories, steps_to_goal
+    >>> car = MountainCar()
+    >>> data = random_trajectories(car, 20, 200, rng=np.random.default_rng(0))
+    >>> fq = FittedQ(LWPRRegressor(d=25.0), max_iterations=30).fit(data)
+    >>> fq.n_iterations_, fq.stopped_by_
+    (30, 'max_iterations')
+    >>> res = steps_to_goal(car, fq.greedy_action, car.sample_starts(100, np.random.default_rng(1)), 2000)
+    >>> print(f"E[n] = {res.mean_steps:.1f}, success {res.success_fraction:.2f}")
+    E[n] = ..., success ...
+    >>> fq.q_values(data.states[:2]).shape    # Q(s, a) for each of the 3 actions
+    (2, 3)
     """
 
     def fit(self, transitions: Transitions, callback=None) -> "FittedQ":
@@ -250,14 +274,14 @@ class FittedQ(_QBase):
 
         Returns ``targets -> (models, Q on distinct states)``, or None when
         the regressor does not qualify.  Results are identical to fitting
-        fresh models (see :mod:`lwprfq._constant_d`).
+        fresh models (see :mod:`lwprfq.lwpr.replay`).
         """
-        from . import _constant_d
+        from .lwpr import replay
 
-        if self.action_input or not self.cache_structure or not _constant_d.applies(factory(n_in)):
+        if self.action_input or not self.cache_structure or not replay.applies(factory(n_in)):
             return None
         metric = self.init_D_rows
-        plans = [_constant_d.ConstantDPlan(factory, S[r], None if metric is None else metric(1, a, S[r], None))
+        plans = [replay.ConstantDPlan(factory, S[r], None if metric is None else metric(1, a, S[r], None))
                  if r.size else None for a, r in enumerate(rows)]
         caches = [p.prediction_cache(distinct) if p is not None else None for p in plans]
 
@@ -285,7 +309,7 @@ def greedy_values(q: np.ndarray) -> np.ndarray:
     return functools.reduce(np.maximum, q.T)
 
 
-class OnlineFittedQ(_QBase):
+class OnlineFittedQ(QLearner):
     """On-line Fitted-Q iteration (section IV, "On-line Fitted-Q iteration").
 
     One incremental model per action, updated after every transition with
@@ -296,10 +320,38 @@ class OnlineFittedQ(_QBase):
     predict 0.
 
     The regressors must provide ``update(x, y)``; with LWPR (the default)
-    each pass runs as one compiled loop.
+    each pass runs as one compiled loop.  Parameters and attributes are
+    those of :class:`FittedQ`, but for ``action_input`` (not supported) and
+    ``cache_structure`` and ``init_D_rows`` (not used).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import InvertedPendulum, LWPRRegressor, OnlineFittedQ, random_trajectories
+    >>> data = random_trajectories(InvertedPendulum(), 50, 3000, rng=np.random.default_rng(0))
+    >>> online = OnlineFittedQ(LWPRRegressor(d=5.0), max_iterations=5).fit(data)
+    >>> len(online.history_), len(online.models_)
+    (5, 3)
+    >>> online.greedy_action(np.zeros((1, 2))).shape
+    (1,)
     """
 
     def fit(self, transitions: Transitions, callback=None) -> "OnlineFittedQ":
+        """Run on-line Fitted-Q on ``transitions``: one pass over them per iteration.
+
+        Parameters
+        ----------
+        transitions : Transitions
+            The logged data, presented in its order at every pass.
+        callback : callable, default=None
+            ``callback(iteration, learner)`` after each pass, as for
+            :meth:`FittedQ.fit`: True (or a dict with a true ``"stop"``)
+            stops, a dict is recorded in ``history_``.
+
+        Returns
+        -------
+        self : OnlineFittedQ
+        """
         T = self._check(transitions)
         if self.action_input:
             raise ValueError("OnlineFittedQ learns one model per action; action_input=True is not supported")
@@ -322,10 +374,10 @@ class OnlineFittedQ(_QBase):
         return self
 
     def _one_pass(self, S, A, R, S2, terminal) -> None:
-        from . import _online
+        from .lwpr import online
 
-        if _online.compiled_pass_applies(self.models_):
-            _online.lwpr_pass(self.models_, S, A, R, S2, terminal, self.gamma)
+        if online.compiled_pass_applies(self.models_):
+            online.lwpr_pass(self.models_, S, A, R, S2, terminal, self.gamma)
             return
         for s, a, r, s2, term in zip(S, A, R, S2, terminal):
             target = r if term else r + self.gamma * self._q_normalised(s2[None, :])[0].max()

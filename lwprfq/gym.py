@@ -1,7 +1,7 @@
 """Gymnasium: the paper's problems as gymnasium environments, and any
 gymnasium environment as data and a test bed for Fitted-Q.
 
-Needs the optional extra ``pip install "lwprfq[gym]"``.  Importing this
+Needs gymnasium, a dependency of lwprfq.  Importing this
 module registers
 
 - ``lwprfq/MountainCar-v0``: the paper's mountain car (2000 steps, the
@@ -34,7 +34,7 @@ try:
     import gymnasium
     from gymnasium import spaces
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
-    raise ImportError('lwprfq.gym needs gymnasium: pip install "lwprfq[gym]"') from exc
+    raise ImportError('lwprfq.gym needs gymnasium: pip install gymnasium (a dependency of lwprfq)') from exc
 
 from ._validation import as_generator, check_number
 from .envs import Environment, InvertedPendulum, MountainCar, pendulum_with_noise
@@ -198,10 +198,10 @@ def random_transitions(env, n_trajectories: int, max_steps: int | None = None, s
     env : str, EnvSpec, gymnasium.Env or callable
         The environment, its registered id, or a function that makes it.
     n_trajectories : int
-    max_steps : int, optional
+    max_steps : int, default=None
         Stop each episode after this many steps (in addition to the
         environment's own time limit, which marks the last step truncated).
-    seed : int, SeedSequence or Generator
+    seed : int, SeedSequence or Generator, default=None
         Fixes every episode: episode ``i`` is reset with seed ``base + i``
         and its actions are drawn from a generator derived from ``seed``.
 
@@ -262,7 +262,7 @@ def evaluate_policy(env, policy, n_episodes: int = 100, seed=None, max_steps: in
     policy : callable
         Maps an (n, state_dim) array of observations to n action indices
         (0-based, as ``FittedQ.greedy_action`` returns them).
-    success : {"terminated", "survived", None}
+    success : {"terminated", "survived", None}, default=None
         What counts as a success: the episode terminated (a goal reached,
         as in Acrobot or MountainCar), or it ran to the time limit without
         terminating (balancing).  Defaults to the environment's

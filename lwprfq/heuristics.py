@@ -84,13 +84,13 @@ class SectionVI:
     transitions : Transitions
         The training set (the metrics are computed from its steps, in the
         normalisation FittedQ uses: the states' mean and deviation).
-    mode : {"global", "local"}
+    mode : {"global", "local"}, default="local"
         One metric from the mean step of all transitions, or one per new
         field from the steps near its centre.
-    nearest_after_first : bool
+    nearest_after_first : bool, default=False
         From the second iteration on, give a new field the metric of the
         nearest field of the previous iteration's model (for learnt D).
-    factor, w_gen, k : see :func:`metric_for_step` and :func:`local_init_D`.
+    factor, w_gen, k : see :func:`metric_for_step` and :func:`local_init_D`., defaults 1.5, 0.2 and 10
     """
 
     def __init__(self, transitions: Transitions, mode: str = "local", nearest_after_first: bool = False,

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ._version import __version__
 from ._io import atomic_write
 from ._validation import as_generator
+from ._version import __version__
 
 FIELDS = ("states", "actions", "rewards", "next_states", "terminal")
 
@@ -209,9 +209,9 @@ def random_trajectories(env, n_trajectories: int, max_steps: int, start_sampler=
     Parameters
     ----------
     env : Environment
-    start_sampler : callable (n, rng) -> states, optional
+    start_sampler : callable (n, rng) -> states, default=None
         Defaults to ``env.sample_starts``.
-    rng : Generator, seed or None
+    rng : Generator, seed or None, default=None
         An integer seed is recorded in the metadata; a Generator's origin is
         the caller's to record (the experiments record their SeedSequence).
     """
@@ -235,7 +235,8 @@ def random_trajectories(env, n_trajectories: int, max_steps: int, start_sampler=
     time = np.concatenate([c[1] for c in chunks])
     order = np.lexsort((time, traj))
     fields = [np.concatenate([c[i] for c in chunks])[order] for i in range(2, 7)]
-    meta = {"environment": repr(env), "n_trajectories": n_trajectories, "max_steps": max_steps, "policy": "uniform random"}
+    meta = {"environment": repr(env), "n_trajectories": n_trajectories, "max_steps": max_steps,
+            "policy": "uniform random"}
     if seed is not None:
         meta["seed"] = int(seed)
     return Transitions(*fields, n_actions=env.n_actions, metadata=meta)

@@ -12,7 +12,8 @@ from lwprfq.baselines.trees import SMALL_BATCH
 from lwprfq.evaluation import average_length
 
 
-@pytest.mark.parametrize("n,n_in,kind", [(300, 3, "smooth"), (1000, 5, "smooth"), (50, 2, "constant"), (200, 1, "steps")])
+@pytest.mark.parametrize("n,n_in,kind", [(300, 3, "smooth"), (1000, 5, "smooth"), (50, 2, "constant"),
+                                         (200, 1, "steps")])
 def test_packed_forest_predicts_exactly_what_scikit_learn_predicts(n, n_in, kind):
     rng = np.random.default_rng(n)
     X = rng.normal(size=(n, n_in))
@@ -156,7 +157,7 @@ def test_without_scikit_learn_the_trees_are_skipped_and_lspi_still_runs(monkeypa
 
     monkeypatch.setitem(sys.modules, "sklearn.ensemble", None)  # import fails as if not installed
     assert not trees_available()
-    with pytest.raises(ImportError, match=r"lwprfq\[baselines\]"):
+    with pytest.raises(ImportError, match="pip install scikit-learn"):
         ExtraTrees()(2)
     records = baselines.table1(sizes=(50,), n_runs=1, n_jobs=1, results_dir=tmp_path, progress=False)
     assert [r["setting"]["method"] for r in records] == ["lspi"]

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from lwprfq import claims, figures
-from lwprfq.report import PAPER_TABLE1
-
 from test_report import write
+
+from lwprfq.reporting import PAPER_TABLE1, claims
+from lwprfq.reporting import files as figures
 
 
 def table1_records(root, successes):
@@ -35,17 +35,28 @@ def test_table1_verdicts_follow_the_fisher_test(tmp_path):
     assert verdicts(tmp_path / "worst")[online] == "does not hold"
 
 
-def test_rows_carry_every_column_and_a_known_verdict(tmp_path):
+def test_rows_carry_the_numbers_of_the_records_and_their_verdicts(tmp_path):
+    from scipy import stats
+
     table1_records(tmp_path, lambda v, n: 5)
-    for i, (d, e) in enumerate(((25.0, 50.0), (25.0, 52.0), (25.0, 90.0))):
-        write(tmp_path, "mountain_car_constant_D", {"d": d, "n_trajectories": 100}, i,
+    lengths = (50.0, 52.0, 90.0)
+    for i, e in enumerate(lengths):
+        write(tmp_path, "mountain_car_constant_D", {"d": 25.0, "n_trajectories": 100}, i,
               {"E[n]": e, "success": 1.0, "bellman_residual": 2e-6 * (i + 1), "bellman_residual_zero_q": 1e-2})
     rows = claims.ledger(tmp_path)
     assert {r["verdict"] for r in rows} <= set(claims.VERDICTS)
     by = {r["claim"]: r for r in rows}
-    assert by["E[n] of only 40 to 60 steps (constant D)"]["verdict"] == "holds"
-    assert by["the Bellman residual is around 1e-6 (constant D)"]["verdict"] == "holds"
-    assert "[" in by["the Bellman residual is around 1e-6 (constant D)"]["ours (95 % interval)"]
+    constant = by["Table I, constant D: successes of 10 at 50/100/200 trajectories"]
+    low, high = stats.binomtest(5, 10).proportion_ci(method="exact")
+    assert constant["ours (95 % interval)"] == "; ".join([f"5/10 [{low:.2f}, {high:.2f}]"] * 3)
+    p = stats.fisher_exact([[5, 5], [0, 10]]).pvalue  # 5 of 10 against the paper's 0 of 10
+    assert constant["verdict"] == "holds in part" and f"at 50 trajectories (p = {p:.2g})" in constant["condition"]
+    en = by["E[n] of only 40 to 60 steps (constant D)"]
+    low, high = stats.t.interval(0.95, len(lengths) - 1, loc=64.0, scale=stats.sem(lengths))
+    assert en["ours (95 % interval)"] == f"100: 64 [{low:.3g}, {high:.3g}]" and en["verdict"] == "holds"
+    residual = by["the Bellman residual is around 1e-6 (constant D)"]
+    assert residual["ours (95 % interval)"].startswith("median 4e-06 [") and residual["verdict"] == "holds"
+    assert "Q = 0 scores 0.01" in residual["condition"]
 
 
 def test_figures_write_the_ledger(tmp_path):

@@ -100,11 +100,19 @@ def test_random_pendulum_episodes_are_short():
     assert 7.5 < len(T) / 300 < 10.5  # the protocol's "about 9 steps"
 
 
-def test_noise_problem():
+def test_noise_problem_draws_uniform_noise_whatever_the_state():
+    from scipy import stats
+
     env = NoiseProblem()
-    nxt, r, t = env.step_batch(np.zeros((1000, 1)), np.zeros(1000, dtype=int), np.random.default_rng(0))
-    assert nxt.min() >= -1 and nxt.max() <= 1 and abs(nxt.mean()) < 0.1
+    n = 4000
+    nxt, r, t = env.step_batch(np.zeros((n, 1)), np.zeros(n, dtype=int), np.random.default_rng(0))
+    assert nxt.shape == (n, 1) and nxt.min() >= -1 and nxt.max() <= 1
+    # uniform on [-1, 1]: neither zeros nor the input; its spread (sd 1/sqrt(3)) and its law
+    assert np.std(nxt) == pytest.approx(1 / np.sqrt(3), rel=0.05)
+    assert stats.kstest(nxt[:, 0], stats.uniform(-1, 2).cdf).pvalue > 0.01
     assert np.all(r == 0) and not t.any()
+    elsewhere = env.step_batch(np.full((n, 1), 0.9), np.zeros(n, dtype=int), np.random.default_rng(0))[0]
+    assert np.array_equal(elsewhere, nxt)  # the same draws from any state: the state is ignored
     with pytest.raises(ValueError, match="out of range"):
         env.step_batch(np.zeros((1, 1)), np.array([1]), np.random.default_rng(0))
 
@@ -117,10 +125,9 @@ def test_product_combines_components():
     states = np.array([[0.49, 0.02, 0.1, 0.2], [-0.5, 0.0, 0.3, 0.4]])
     nxt, r, t = env.step_batch(states, np.array([2, 0]), rng)
     car, car_r, car_t = MountainCar().step_batch(states[:, :2], np.array([2, 0]), None)
-    noise_rng = np.random.default_rng(3)
-    n1 = NoiseProblem().step_batch(states[:, 2:3], np.zeros(2, int), noise_rng)[0]
-    n2 = NoiseProblem().step_batch(states[:, 3:4], np.zeros(2, int), noise_rng)[0]
-    assert np.array_equal(nxt, np.hstack([car, n1, n2]))
+    # the components draw in turn from one generator: the first noise column, then the second
+    draws = np.random.default_rng(3).uniform(-1.0, 1.0, (2, 2, 1))
+    assert np.array_equal(nxt, np.hstack([car, draws[0], draws[1]]))
     assert np.array_equal(r, car_r) and np.array_equal(t, car_t)
 
 

@@ -69,21 +69,38 @@ def test_table1_run_is_reproducible():
     assert a == b and a["n_transitions"] > 100 and len(a["length_bound"]) == a["iterations"]
 
 
-def test_mountain_car_run_reports_the_criteria():
-    res = paper.run_mountain_car({"d": 25.0, "n_trajectories": 10}, np.random.default_rng(0))
-    assert 0.0 <= res["success"] <= 1.0 and res["bellman_residual"] >= 0 and res["iterations"] == paper.MC_MAX_ITERATIONS
+def committed_result(experiment, setting, run=0):
+    """The committed record's result of one run (its path from the setting), or skip if absent."""
+    path = runner.DEFAULT_RESULTS / experiment / runner.setting_key(setting) / f"run_{run:03d}.json"
+    if not path.exists():
+        pytest.skip("committed records not present")
+    return json.loads(path.read_text())["result"]
 
 
-@pytest.mark.parametrize("setting", [
-    {"problem": "mountain_car", "method": "local", "factor": 3.0, "n_trajectories": 10},
-    {"problem": "mountain_car", "method": "learning_local_nearest", "factor": 3.0, "n_trajectories": 10},
-    {"problem": "pendulum", "method": "global", "factor": 1.5, "n_trajectories": 20},
-    {"problem": "pendulum", "method": "grid", "d": 25.0, "n_trajectories": 20},
+def seeded(experiment, setting, run=0):
+    return np.random.default_rng(runner.seed_sequence(experiment, setting, run))
+
+
+def test_mountain_car_run_reports_the_committed_criteria():
+    setting = {"d": 25.0, "n_trajectories": 10}
+    res = paper.run_mountain_car(setting, seeded("mountain_car_constant_D", setting))
+    record = committed_result("mountain_car_constant_D", setting)
+    assert json.loads(json.dumps(res)) == record  # E[n], success, both residuals, the fields: every value
+    assert res["iterations"] == paper.MC_MAX_ITERATIONS
+
+
+@pytest.mark.parametrize("experiment, setting", [
+    ("d_heuristic_mountain_car", {"problem": "mountain_car", "method": "local", "factor": 3.0, "n_trajectories": 50}),
+    ("d_heuristic_mountain_car_learning",
+     {"problem": "mountain_car", "method": "learning_local_nearest", "factor": 3.0, "n_trajectories": 50}),
+    ("d_heuristic_pendulum", {"problem": "pendulum", "method": "global", "factor": 1.5, "n_trajectories": 200}),
+    ("d_heuristic_pendulum", {"problem": "pendulum", "method": "grid", "d": 25.0, "n_trajectories": 200}),
 ])
-def test_heuristic_runs_report_their_problem_criteria(setting):
-    res = paper.run_heuristic(setting, np.random.default_rng(0))
-    keys = {"E[n]", "success", "bellman_residual"} if setting["problem"] == "mountain_car" else {"success", "length_bound"}
+def test_heuristic_runs_report_their_problems_committed_criteria(experiment, setting):
+    res = paper.run_heuristic(setting, seeded(experiment, setting))
+    keys = {"E[n]", "success", "bellman_residual"} if setting["problem"] == "mountain_car" else {"length_bound"}
     assert keys <= set(res) and len(res["n_rfs"]) == 3
+    assert json.loads(json.dumps(res)) == committed_result(experiment, setting)
 
 
 def test_the_grid_records_are_unchanged_by_the_shared_run_code():
@@ -128,7 +145,7 @@ def logged_run(setting, rng):
 
 def test_tasks_run_longest_first_across_groups_and_records_keep_group_order(tmp_path, monkeypatch):
     costs = {("a", "x=1"): 1.0, ("a", "x=2"): 30.0, ("b", "x=3"): 10.0}
-    monkeypatch.setattr(runner, "_recorded_seconds", lambda folder: (costs, {"b": 5.0}))
+    monkeypatch.setattr(runner, "recorded_seconds", lambda folder: (costs, {"b": 5.0}))
     groups = [runner.Group("a", logged_run, ({"x": 1}, {"x": 2}), 1),
               runner.Group("b", logged_run, ({"x": 3}, {"x": 4}), 1)]
     STARTED.clear()
@@ -175,13 +192,15 @@ def test_run_experiments_schedules_several_experiments_at_once(tmp_path, monkeyp
 
     calls = []
     real = experiments.run_groups
-    monkeypatch.setattr(experiments, "run_groups", lambda groups, *a, **k: calls.append(groups) or real(groups, *a, **k))
+    monkeypatch.setattr(experiments, "run_groups",
+                        lambda groups, *a, **k: calls.append(groups) or real(groups, *a, **k))
     toy = runner.experiment(lambda: [runner.Group("toy", toy_run, tuple(SETTINGS), 2)])
     other = runner.experiment(lambda: [runner.Group("other", toy_run, tuple(SETTINGS[:1]), 1)])
     monkeypatch.setattr(experiments, "EXPERIMENTS", {"toy": toy, "other": other})
     records = experiments.run_experiments(["other", "toy"], n_jobs=1, results_dir=tmp_path, progress=False)
     assert len(calls) == 1 and [g.experiment for g in calls[0]] == ["other", "toy"]  # one schedule
     assert [r["experiment"] for r in records] == ["other"] + ["toy"] * 6
-    assert [r["result"] for r in toy(results_dir=tmp_path, n_jobs=1, progress=False)] == [r["result"] for r in records[1:]]
+    again = toy(results_dir=tmp_path, n_jobs=1, progress=False)
+    assert [r["result"] for r in again] == [r["result"] for r in records[1:]]
     with pytest.raises(ValueError, match="unknown experiment"):
         experiments.run_experiments(["toy", "tabel2"], results_dir=tmp_path)

@@ -30,11 +30,16 @@ def test_tabular_fitted_q_converges_to_the_optimal_q(chain):
 
 def test_tabular_online_fitted_q_converges_too(chain):
     T = chain.all_transitions()
-    fq = OnlineFittedQ(Tabular(), gamma=0.9, max_iterations=200, tol=1e-9).fit(T)
     S = np.arange(chain.n_states - 1.0)[:, None]
-    # running means of changing targets approach Q* slowly; the greedy policy is exact
-    assert fq.greedy_action(S).tolist() == [1] * (chain.n_states - 1)
-    assert fq.q_values(S)[-1, 1] == pytest.approx(1.0)
+    errors = []
+    for n in (50, 200, 800):
+        fq = OnlineFittedQ(Tabular(), gamma=0.9, max_iterations=n).fit(T)
+        error = fq.q_values(S) - chain.optimal_q(0.9)
+        assert np.all(error <= 1e-12)  # running means of targets that rise from Q = 0 stay below Q*
+        errors.append(np.abs(error).max())
+        assert fq.greedy_action(S).tolist() == [1] * (chain.n_states - 1)
+    # they approach Q* slowly (measured: 0.44, 0.27, 0.14), but they do approach it
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 0.2
 
 
 def test_terminal_transitions_never_bootstrap():
@@ -43,7 +48,8 @@ def test_terminal_transitions_never_bootstrap():
     fq = FittedQ(Tabular(), gamma=0.9, max_iterations=5, normalize=False).fit(T)
     assert fq.q_values([[0.0], [1.0]])[:, 0].tolist() == [0.0, 1.0]
     T2 = Transitions([[0.0], [1.0]], [0, 0], [0.0, 1.0], [[1.0], [2.0]], [False, False], n_actions=1)
-    assert FittedQ(Tabular(), gamma=0.9, max_iterations=5, normalize=False).fit(T2).q_values([[0.0]])[0, 0] == pytest.approx(0.9)
+    fq = FittedQ(Tabular(), gamma=0.9, max_iterations=5, normalize=False).fit(T2)
+    assert fq.q_values([[0.0]])[0, 0] == pytest.approx(0.9)
 
 
 def test_stopping_rules(chain):
@@ -60,8 +66,13 @@ def test_stopping_rules(chain):
     assert fq.n_iterations_ == 2 and fq.stopped_by_ == "callback" and len(seen) == 2
     fq = FittedQ(Tabular(), max_iterations=50).fit(T, callback=lambda it, q: {"it2": it * 2, "stop": it == 4})
     assert [h.measured["it2"] for h in fq.history_] == [2, 4, 6, 8]
-    deltas = [h.delta for h in FittedQ(Tabular(), max_iterations=20, tol=0.0).fit(T).history_]
-    assert deltas[0] == 1.0 and deltas[-1] == 0.0 or len(deltas) == 20
+    fq = FittedQ(Tabular(), max_iterations=20, tol=0.0).fit(T)  # a change is never below 0: all 20 iterations
+    deltas = [h.delta for h in fq.history_]
+    # the goal's reward travels one state back per iteration, discounted: Q settles after 6 iterations
+    assert deltas == pytest.approx([0.95**k for k in range(6)] + [0.0] * 14, rel=1e-12, abs=0)
+    assert fq.stopped_by_ == "max_iterations"
+    fq = FittedQ(Tabular(), max_iterations=20, tol=1e-3).fit(T)
+    assert fq.stopped_by_ == "tol" and fq.n_iterations_ == 7
 
 
 def test_untrained_models_raise():
@@ -140,7 +151,7 @@ def test_cached_structure_gives_identical_fitted_q(make_data):
 
 
 def test_cached_structure_handles_templates_and_pruning():
-    from lwprfq._constant_d import ConstantDPlan
+    from lwprfq.lwpr.replay import ConstantDPlan
 
     rng = np.random.default_rng(4)
     X = rng.standard_normal((2000, 3))
@@ -159,7 +170,7 @@ def test_cached_structure_replays_fields_with_different_projection_counts():
     # the replay updates four fields at once in vector lanes (lwprfq.lwpr._lanes);
     # here fields add PLS projections at different times, so lanes hold fields
     # with 2 and 3 projections side by side and take the masked stores
-    from lwprfq._constant_d import ConstantDPlan
+    from lwprfq.lwpr.replay import ConstantDPlan
 
     rng = np.random.default_rng(4)
     X = rng.standard_normal((6000, 3)) * np.array([1.0, 0.3, 0.1])
@@ -174,7 +185,7 @@ def test_cached_structure_replays_fields_with_different_projection_counts():
 
 
 def test_cached_structure_with_per_row_metrics():
-    from lwprfq._constant_d import ConstantDPlan
+    from lwprfq.lwpr.replay import ConstantDPlan
 
     rng = np.random.default_rng(5)
     X = rng.standard_normal((1500, 2))

@@ -39,14 +39,21 @@ def test_local_metrics_follow_the_local_step(car):
     assert np.median(rows[fast, 0]) < np.median(rows[slow, 0])
 
 
-def test_nearest_field_metric():
+def test_nearest_field_metric_searches_and_scales_in_the_normalised_space():
     rng = np.random.default_rng(1)
-    X = rng.uniform(-1, 1, (400, 2))
-    rows = np.where(X[:, :1] > 0, 40.0, 10.0) * np.ones((1, 2))
-    model = LWPR(2, init_D=20.0, update_D=False).fit(X, X[:, 0], init_D_rows=rows)
-    rfs = model.receptive_fields()
-    got = H.nearest_field_init_D(model, rfs.center)
-    np.testing.assert_allclose(got, np.diagonal(rfs.D, axis1=1, axis2=2))
+    norm_in = np.array([4.0, 0.25])  # powers of two: the unit changes below are exact
+    X = rng.uniform(-1, 1, (400, 2)) * norm_in
+    rows = np.where(X[:, :1] > 0, 40.0, 10.0) * np.ones((1, 2))  # per-field metrics, in normalised units
+    model = LWPR(2, init_D=20.0, update_D=False, norm_in=norm_in).fit(X, X[:, 0], init_D_rows=rows)
+    centres = model.receptive_fields().center  # a field's centre is the sample that created it
+    metric = np.where(centres[:, 0] > 0, 40.0, 10.0)  # hence its metric
+    queries = rng.uniform(-1, 1, (300, 2)) * norm_in  # between the centres, not on them
+    gap = queries[:, None, :] - centres[None]
+    nearest = ((gap / norm_in) ** 2).sum(axis=2).argmin(axis=1)
+    assert np.any(nearest != (gap**2).sum(axis=2).argmin(axis=1))  # input units would pick other fields
+    assert len(set(metric[nearest])) == 2
+    got = H.nearest_field_init_D(model, queries)
+    np.testing.assert_array_equal(got, np.repeat(metric[nearest][:, None], 2, axis=1))
 
 
 def test_section_vi_plugs_into_fitted_q(car):

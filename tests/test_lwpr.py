@@ -14,8 +14,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lwprfq import LWPR, NotFittedError
-from lwprfq.bench import cross2d
+from lwprfq import LWPR, NotFittedError, datasets
+from lwprfq.datasets import cross2d
 
 
 def nmse(pred, truth):
@@ -23,9 +23,7 @@ def nmse(pred, truth):
 
 
 def cross_data(n=500, seed=0, noise=0.1):
-    rng = np.random.default_rng(seed)
-    X = rng.uniform(-1, 1, (n, 2))
-    return X, cross2d(X) + noise * rng.standard_normal(n)
+    return datasets.cross_data(n, noise=noise, seed=seed)
 
 
 @pytest.fixture(scope="module")
@@ -87,10 +85,12 @@ def test_constant_metric_never_changes():
 
 
 @pytest.mark.parametrize("diag_only, meta", [(True, False), (True, True), (False, False), (False, True)])
-def test_learnt_metric_changes_and_stays_positive_definite(diag_only, meta):
+def test_learnt_metric_changes_stays_positive_definite_and_beats_the_constant_one(diag_only, meta):
     X, y = cross_data(500, seed=4)
     model = LWPR(2, init_D=50.0, init_alpha=250.0, w_gen=0.2, diag_only=diag_only, meta=meta)
     model.fit(X, y, n_epochs=10, shuffle=True, random_state=2)
+    constant = LWPR(2, init_D=50.0, init_alpha=250.0, w_gen=0.2, diag_only=diag_only, meta=meta, update_D=False)
+    constant.fit(X, y, n_epochs=10, shuffle=True, random_state=2)
     D = model.receptive_fields().D
     assert not np.allclose(D, np.broadcast_to(50.0 * np.eye(2), D.shape))
     assert np.all(np.linalg.eigvalsh(D) > 0)
@@ -100,7 +100,8 @@ def test_learnt_metric_changes_and_stays_positive_definite(diag_only, meta):
         assert np.any(D[:, 0, 1] != 0.0)
     g = np.linspace(-1, 1, 21)
     G = np.array(np.meshgrid(g, g)).reshape(2, -1).T
-    assert nmse(model.predict(G), cross2d(G)) < 0.15
+    # measured: 0.037 to 0.042 learnt, 0.073 constant
+    assert nmse(model.predict(G), cross2d(G)) < 0.75 * nmse(constant.predict(G), cross2d(G))
 
 
 def test_projections_are_added_when_they_help():
@@ -231,12 +232,14 @@ def test_below_lists_the_fields_a_branch_would_pass_in_order():
     assert cand[:n].tolist() == [t for t in range(qs.size) if not qs[t] >= 1.0] == [1, 2, 4, 6]
 
 
-def test_bisquare_kernel_learns():
+def test_bisquare_kernel_learns_and_its_learnt_metric_beats_the_constant_one():
     X, y = cross_data(500, seed=11)
-    model = LWPR(2, init_D=30.0, w_gen=0.2, kernel="bisquare").fit(X, y, n_epochs=10, shuffle=True, random_state=0)
+    fit = lambda update_D: LWPR(2, init_D=30.0, w_gen=0.2, kernel="bisquare", update_D=update_D).fit(  # noqa: E731
+        X, y, n_epochs=10, shuffle=True, random_state=0)
     g = np.linspace(-1, 1, 21)
     G = np.array(np.meshgrid(g, g)).reshape(2, -1).T
-    assert nmse(model.predict(G), cross2d(G)) < 0.2
+    learnt, constant = (nmse(fit(u).predict(G), cross2d(G)) for u in (True, False))
+    assert learnt < 0.1 and learnt < constant  # measured: 0.0585 against 0.0624
 
 
 def test_receptive_field_view_is_read_only(cross_model):
@@ -304,7 +307,8 @@ def test_compiled_and_pure_python_paths_agree(tmp_path):
 import json, sys
 import numpy as np
 from lwprfq import LWPR
-from lwprfq.bench import cross2d
+from lwprfq import datasets
+from lwprfq.datasets import cross2d
 rng = np.random.default_rng(0)
 X = rng.uniform(-1, 1, (150, 3)); y = cross2d(X) + 0.1 * rng.standard_normal(150)
 out = {}
@@ -314,7 +318,7 @@ for name, kw in {"diag": {}, "full_meta": {"diag_only": False, "meta": True}}.it
     out[name] = {"n_rfs": m.n_rfs, "pred": p.tolist(), "conf": c.tolist(),
                  "D": m.receptive_fields().D.tolist(), "upd": m.update(X[0], float(y[0]))}
 # the constant-D replay of Fitted-Q (vector lanes when compiled)
-from lwprfq._constant_d import ConstantDPlan
+from lwprfq.lwpr.replay import ConstantDPlan
 m = ConstantDPlan(lambda n: LWPR(n, init_D=20.0, w_gen=0.3, update_D=False), X).fit(y)
 p, c = m.predict(X[:40], return_conf=True)
 out["plan"] = {"n_rfs": m.n_rfs, "pred": p.tolist(), "conf": c.tolist(),

@@ -105,8 +105,8 @@ def test_the_check_sample_is_the_same_seeded_choice_every_time(tmp_path):
     runner.run_groups([group()], tmp_path / "c", n_jobs=1, progress=False)
     runs = [audit.check([group()], tmp_path / "c", sample=2, n_jobs=1, scratch=tmp_path / f"s{i}", progress=False)
             for i in range(2)]
-    assert [sorted(p.relative_to(tmp_path / f"s{i}") for p in (tmp_path / f"s{i}").rglob("*.json"))
-            for i in range(2)] == [sorted(p.relative_to(tmp_path / "s0") for p in (tmp_path / "s0").rglob("*.json"))] * 2
+    chosen = [sorted(p.relative_to(tmp_path / f"s{i}") for p in (tmp_path / f"s{i}").rglob("*.json")) for i in range(2)]
+    assert chosen[0] == chosen[1] and len(chosen[0]) == 2  # the same 2 of the experiment's 4 records
     assert all(r.ok for r in runs)
 
 

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 
-from lwprfq import figures, report
+from lwprfq import reporting as report
 from lwprfq.__main__ import main
+from lwprfq.experiments.records import load_records
+from lwprfq.reporting import files as figures
 
 
 def write(root, experiment, setting, run, result):
@@ -13,7 +15,8 @@ def write(root, experiment, setting, run, result):
     path = root / experiment / key / f"run_{run:03d}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"experiment": experiment, "setting": setting, "run": run,
-                                "seed": {"entropy": 0, "spawn_key": [0, 0, run]}, "result": result, "meta": {"seconds": 1.0}}))
+                                "seed": {"entropy": 0, "spawn_key": [0, 0, run]}, "result": result,
+                                "meta": {"seconds": 1.0}}))
 
 
 def fake_records(root):
@@ -31,10 +34,10 @@ def fake_records(root):
 
 def test_tables_summarise_the_records(tmp_path):
     fake_records(tmp_path)
-    rows = report.table1_rows(report.load_records("table1", tmp_path))
+    rows = report.table1_rows(load_records("table1", tmp_path))
     assert [(r["variant"], r["n_trajectories"], r["successes"], r["runs"], r["paper"]) for r in rows] == [
         ("constant_D", 50, 2, 3, 0), ("constant_D", 200, 2, 3, 6), ("online", 50, 2, 3, 2), ("online", 200, 2, 3, 9)]
-    mc = report.mountain_car_rows(report.load_records("mountain_car_constant_D", tmp_path), "d")
+    mc = report.mountain_car_rows(load_records("mountain_car_constant_D", tmp_path), "d")
     assert mc[0]["E[n]"] == 50.5 and mc[0]["E[n]_sd"] == 0.5 and len(mc) == 4
     text = report.markdown(rows)
     assert text.splitlines()[0].startswith("| variant | n_trajectories") and "| online | 200 | 2 | 3 | 9 |" in text
@@ -68,7 +71,7 @@ def test_heuristic_rows_put_the_grid_beside_the_heuristic(tmp_path):
         for d in (5.0, 25.0):
             write(tmp_path, "d_heuristic_pendulum", {"problem": "pendulum", "method": "grid", "d": d,
                                                      "n_trajectories": 200}, r, {"success": r == 0, "n_rfs": [3, 3, 3]})
-    rows = report.heuristic_rows(report.load_records("d_heuristic_pendulum", tmp_path))
+    rows = report.heuristic_rows(load_records("d_heuristic_pendulum", tmp_path))
     assert [(r["method"], r["successes"]) for r in rows] == [("grid d = 5", 1), ("grid d = 25", 1), ("local (x1.5)", 2)]
 
 

@@ -2,7 +2,7 @@
 
 - :class:`ExtraTrees`: tree-based Fitted-Q (Ernst, Geurts & Wehenkel 2005),
   used as ``FittedQ(ExtraTrees(...), action_input=True)``; needs
-  scikit-learn (``pip install 'lwprfq[baselines]'``).
+  scikit-learn (a dependency of lwprfq).
 - :class:`LSPI` with :class:`GaussianRBF` features (Lagoudakis & Parr 2003);
   numpy only.
 """

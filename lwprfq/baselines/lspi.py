@@ -32,7 +32,7 @@ import time
 import numpy as np
 from numba import njit
 
-from ..fitted_q import _QBase
+from ..fitted_q import QLearner
 
 
 class GaussianRBF:
@@ -45,7 +45,7 @@ class GaussianRBF:
     Parameters
     ----------
     centres : array (n_centres, state_dim)
-    sigma : float or array (state_dim,)
+    sigma : float or array (state_dim,), default=1.0
         The width, per state dimension if an array.
 
     Centres on a grid (:meth:`grid`) are evaluated as products of
@@ -117,16 +117,16 @@ def box_features(low, high, n_per_dim: int) -> GaussianRBF:
     return GaussianRBF.grid(axes, (high - low) / (n_per_dim - 1))
 
 
-class LSPI(_QBase):
+class LSPI(QLearner):
     """Least-squares policy iteration with LSTDQ on fixed transitions.
 
     Parameters
     ----------
     features : GaussianRBF (or anything with ``basis(S)`` and ``n_basis``)
-    gamma : float in [0, 1)
-    max_iterations : int
+    gamma : float in [0, 1), default=0.95
+    max_iterations : int, default=20
         Policy iterations at most.
-    tol : float or None
+    tol : float or None, default=1e-5
         Stop when the largest change of a weight falls below it; None runs
         all ``max_iterations``.
 

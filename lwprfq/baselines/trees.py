@@ -27,7 +27,8 @@ def require_sklearn():
     try:
         from sklearn.ensemble import ExtraTreesRegressor
     except ImportError as err:  # pragma: no cover - depends on the environment
-        raise ImportError("tree-based Fitted-Q needs scikit-learn: pip install 'lwprfq[baselines]'") from err
+        raise ImportError("tree-based Fitted-Q needs scikit-learn: pip install scikit-learn (a dependency of lwprfq, "
+                          "missing only from an install without its dependencies)") from err
     return ExtraTreesRegressor
 
 
@@ -36,13 +37,13 @@ class ExtraTrees:
 
     Parameters
     ----------
-    n_estimators : int
+    n_estimators : int, default=50
         Trees per ensemble (M = 50 in Ernst et al.).
-    min_samples_split : int
+    min_samples_split : int, default=2
         n_min, the smallest node that is split (2: fully grown trees).
-    max_features : int, float or None
+    max_features : int, float or None, default=None
         K, inputs tried at each split; None tries them all.
-    random_state : int, numpy.random.Generator or None
+    random_state : int, numpy.random.Generator or None, default=None
         Each ensemble built by the factory draws its scikit-learn seed from
         this generator, so a Fitted-Q run is reproducible from one seed.
     """

@@ -18,7 +18,7 @@ class Environment:
 
     Parameters
     ----------
-    max_episode_steps : int or None
+    max_episode_steps : int or None, default=None
         ``step`` reports ``truncated`` once an episode reaches this length.
     """
 

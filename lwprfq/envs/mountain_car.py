@@ -24,6 +24,33 @@ class MountainCar(Environment):
     every other reward is 0 (the protocol's choice, after Ernst et al.'s
     car-on-the-hill).  Starts are uniform over positions [-1.2, 0.5) and
     speeds [-0.07, 0.07].
+
+    ==================  ========================================================
+    Observation space   ``(p, s)`` in [-1.2, 0.5] x [-0.07, 0.07]
+    Action space        ``Discrete(3)``: push -1, 0, +1 (``action_values``)
+    Reward              +1 on reaching ``p >= 0.5``, 0 otherwise
+    Starts              uniform over the whole state space (the paper)
+    Episode end         terminated at the goal; truncated after
+                        ``max_episode_steps`` steps if given (the paper
+                        evaluates for 2000)
+    ==================  ========================================================
+
+    Parameters
+    ----------
+    max_episode_steps : int or None, default=None
+        ``step`` reports ``truncated`` once an episode reaches this length.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> car = MountainCar()
+    >>> obs, info = car.reset(seed=0, options={"state": [0.49, 0.02]})
+    >>> obs, reward, terminated, truncated, info = car.step(2)    # full throttle, just below the goal
+    >>> reward, terminated, truncated
+    (1.0, True, False)
+    >>> nxt, rewards, done = car.step_batch(np.array([[-0.5, 0.0]]), np.array([1]), None)  # no push at rest
+    >>> bool(nxt[0, 1] < 0)    # gravity pulls the car back down the slope
+    True
     """
 
     FORCE = 0.001

@@ -25,6 +25,35 @@ class InvertedPendulum(Environment):
     (the protocol's choice: LSPI does not state its integrator).  Reward 0
     while |theta| <= pi/2; the step that leaves that range gives -1 and is
     terminal.  Starts are uniform in [-1e-3, 1e-3]^2 (the paper).
+
+    ==================  ========================================================
+    Observation space   ``(theta, theta_dot)``: [-pi/2, pi/2] x R
+    Action space        ``Discrete(3)``: force -50, 0, +50 N, plus uniform noise
+                        in [-10, 10] N
+    Reward              -1 on the step that falls (``|theta| > pi/2``), else 0
+    Starts              uniform in [-1e-3, 1e-3]^2
+    Episode end         terminated when it falls; truncated after
+                        ``max_episode_steps`` steps if given (the paper
+                        balances for 3000)
+    ==================  ========================================================
+
+    Parameters
+    ----------
+    max_episode_steps : int or None, default=None
+        ``step`` reports ``truncated`` once an episode reaches this length.
+
+    Examples
+    --------
+    >>> env = InvertedPendulum(max_episode_steps=3000)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, bool(abs(obs[0]) <= 1e-3)
+    ((2,), True)
+    >>> steps, terminated = 0, False
+    >>> while not terminated:                  # doing nothing: it falls within a few seconds
+    ...     obs, reward, terminated, truncated, info = env.step(1)
+    ...     steps += 1
+    >>> reward, bool(steps < 100)
+    (-1.0, True)
     """
 
     GRAVITY = 9.8

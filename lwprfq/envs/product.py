@@ -13,6 +13,20 @@ class NoiseProblem(Environment):
     A single action, reward 0, never terminal; states uniform in
     [LOW, HIGH] (the distribution is the protocol's choice: inputs are
     normalised before learning, so its scale does not matter).
+
+    ==================  ========================================================
+    Observation space   one number in [-1, 1]
+    Action space        ``Discrete(1)``
+    Reward              0
+    Episode end         never terminated; truncated after ``max_episode_steps``
+    ==================  ========================================================
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> nxt, reward, done = NoiseProblem().step_batch(np.zeros((3, 1)), np.zeros(3, int), np.random.default_rng(0))
+    >>> nxt.shape, bool(np.all(np.abs(nxt) <= 1)), reward.tolist(), done.tolist()
+    ((3, 1), True, [0.0, 0.0, 0.0], [False, False, False])
     """
 
     LOW = -1.0
@@ -45,6 +59,32 @@ class Product(Environment):
 
     ``Product(InvertedPendulum(), NoiseProblem(), NoiseProblem())`` is the
     pendulum with two noise problems: 4 state dimensions, 3 actions.
+
+    ==================  ========================================================
+    Observation space   the components' observations, concatenated
+    Action space        ``Discrete(prod of the components' action counts)``
+    Reward              the sum of the components' rewards
+    Episode end         terminated when any component is; truncated after
+                        ``max_episode_steps`` steps if given
+    ==================  ========================================================
+
+    Parameters
+    ----------
+    *problems : Environment
+        The components, at least one.
+    max_episode_steps : int or None, default=None
+        ``step`` reports ``truncated`` once an episode reaches this length.
+
+    Examples
+    --------
+    >>> from lwprfq import InvertedPendulum
+    >>> env = Product(InvertedPendulum(), NoiseProblem(), NoiseProblem())    # Table II with k = 2
+    >>> env.state_dim, env.n_actions
+    (4, 3)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs, reward, terminated, truncated, info = env.step(2)
+    >>> obs.shape, reward, terminated
+    ((4,), 0.0, False)
     """
 
     def __init__(self, *problems: Environment, max_episode_steps=None):

@@ -1,9 +1,12 @@
 """The paper's experiments, run as seeded, resumable joblib tasks."""
 
+from collections import Counter
 from importlib.util import find_spec
+from pathlib import Path
 
 from . import baselines, beyond, sensitivity
 from .paper import d_heuristic, mountain_car, table1, table2
+from .records import DEFAULT_RESULTS
 from .relevance import relevance_learning_D
 from .runner import run_groups, run_tasks, seed_sequence, setting_key
 
@@ -21,8 +24,36 @@ EXPERIMENTS = {
     "sensitivity_bellman": sensitivity.bellman_readings,
     "sensitivity_table2": sensitivity.table2_sensitivity,
 }
-if find_spec("gymnasium") is not None:  # the problems beyond the paper need the [gym] extra
-    EXPERIMENTS |= {"acrobot": beyond.acrobot, "mountain_car_versions": beyond.mountain_car_versions}
+#: experiments that need gymnasium (a dependency; absent only from an install without its dependencies)
+GYMNASIUM_EXPERIMENTS = {"acrobot": beyond.acrobot, "mountain_car_versions": beyond.mountain_car_versions}
+if find_spec("gymnasium") is not None:
+    EXPERIMENTS |= GYMNASIUM_EXPERIMENTS
+
+
+def left_out(results_dir=None) -> list[str]:
+    """What this environment cannot run, one line each: the parts missing, the records they leave out, the fix.
+
+    Empty when scikit-learn and gymnasium are installed (both are
+    dependencies of lwprfq, so only an install without its dependencies
+    lacks them).  The counts are of the records in ``results_dir``
+    (default the committed ones).
+    """
+    from ..baselines import trees_available
+
+    root = Path(results_dir) if results_dir is not None else DEFAULT_RESULTS
+    lines = []
+    if not trees_available():
+        trees = sorted(root.glob("*/*method=trees*/run_*.json"))
+        per = Counter(p.parent.parent.name for p in trees)
+        lines.append(f"left out: the tree-based baselines, {len(trees)} record(s) ("
+                     + ", ".join(f"{name} {n}" for name, n in sorted(per.items()))
+                     + "), since scikit-learn is not installed: pip install scikit-learn")
+    if find_spec("gymnasium") is None:
+        names = [g.experiment for e in GYMNASIUM_EXPERIMENTS.values() for g in e.groups()]
+        n = sum(len(list((root / name).glob("*/run_*.json"))) for name in set(names))
+        lines.append(f"left out: {', '.join(GYMNASIUM_EXPERIMENTS)}, {n} record(s), since gymnasium is not "
+                     "installed: pip install gymnasium")
+    return lines
 
 
 def run_experiments(names, n_jobs: int = 2, results_dir=None, **kwargs) -> list[dict]:
@@ -50,4 +81,6 @@ def experiment_groups(names) -> list:
     return [g for name in names for g in EXPERIMENTS[name].groups()]
 
 
-__all__ = ["EXPERIMENTS", "baselines", "experiment_groups", "beyond", "sensitivity", "d_heuristic", "mountain_car", "relevance_learning_D", "run_experiments", "run_groups", "run_tasks", "seed_sequence", "setting_key", "table1", "table2"]
+__all__ = ["EXPERIMENTS", "GYMNASIUM_EXPERIMENTS", "baselines", "beyond", "d_heuristic", "experiment_groups",
+           "left_out", "mountain_car", "relevance_learning_D", "run_experiments", "run_groups", "run_tasks",
+           "seed_sequence", "sensitivity", "setting_key", "table1", "table2"]

@@ -2,8 +2,12 @@
 
 ``python -m lwprfq reproduce --check`` recomputes committed records into a
 scratch folder and compares their results with the committed ones
-(:func:`check`); ``reproduce`` and ``figures`` report the records whose
-protocol fingerprint differs from the running code's (:func:`stale_records`).
+(:func:`check`), in two tiers: every record (the full tier, about 36
+minutes on 2 workers), or with ``--quick`` the fixed selection of
+:func:`quick_selection` (one record of every kind of run, at its cheapest
+setting: a few minutes), which the test-suite runs.  ``reproduce`` and
+``figures`` report the records whose protocol fingerprint differs from the
+running code's (:func:`stale_records`).
 """
 
 from __future__ import annotations
@@ -30,10 +34,16 @@ class CheckReport:
     identical: dict = field(default_factory=dict)  #: experiment -> count
     differ: dict = field(default_factory=dict)  #: experiment -> [(path, first difference)]
     seconds: float = 0.0
+    committed: Path | None = None  #: the folder compared against
+
+    @property
+    def compared(self) -> int:
+        return sum(self.identical.values()) + sum(len(d) for d in self.differ.values())
 
     @property
     def ok(self) -> bool:
-        return not any(self.differ.values())
+        """Every compared record identical, and at least one compared."""
+        return self.compared > 0 and not any(self.differ.values())
 
     def lines(self) -> list[str]:
         out = []
@@ -41,28 +51,58 @@ class CheckReport:
             diffs = self.differ.get(experiment, [])
             out.append(f"{experiment}: {self.identical[experiment]} identical, {len(diffs)} differ")
             out += [f"  {path}: {what}" for path, what in diffs]
-        out.append(f"checked in {self.seconds:.0f} s: " + ("every record identical" if self.ok else "some records differ"))
+        if not self.compared:
+            out.append(f"nothing compared: no committed record of these experiments in {self.committed}")
+        else:
+            verdict = "every record identical" if self.ok else "some records differ"
+            out.append(f"checked {self.compared} record(s) in {self.seconds:.0f} s: {verdict}")
         return out
 
 
-def check(groups, committed=None, sample=None, n_jobs: int = 2, scratch=None, progress=None) -> CheckReport:
-    """Recompute the committed records of ``groups`` (all, or ``sample`` per experiment) and compare.
+def check(groups, committed=None, sample=None, n_jobs: int = 2, scratch=None, progress=None,
+          quick: bool = False) -> CheckReport:
+    """Recompute the committed records of ``groups`` and compare them; the report says what differs.
 
-    The sample is a seeded choice among the records present, the same on
-    every machine.  The recomputed records go to ``scratch`` (a new
-    temporary folder by default); the committed ones are only read.
+    Parameters
+    ----------
+    groups : list of :class:`~lwprfq.experiments.runner.Group`
+    committed : path, default=None
+        The records to compare with, default :func:`default_results_dir`; only read.
+    sample : int, default=None
+        Recompute ``sample`` records per experiment, a seeded choice among
+        those present (the same on every machine); default None: all.
+    n_jobs : int, default=2
+        joblib workers.
+    scratch : path, default=None
+        Where the recomputed records go; default a new temporary folder.
+    progress : bool, default=None
+        As for :func:`~lwprfq.experiments.runner.run_groups`.
+    quick : bool, default=False
+        Recompute :func:`quick_selection` instead (not with ``sample``).
+
+    The report is not ``ok`` when a record differs, nor when no committed
+    record was found to compare.
     """
+    if quick and sample is not None:
+        raise ValueError("quick and sample choose the records two ways; give one")
+    if sample is not None and sample < 1:
+        raise ValueError(f"sample must be a positive number of records per experiment, got {sample!r}")
     committed = Path(committed) if committed is not None else default_results_dir()
     scratch = Path(scratch) if scratch is not None else Path(tempfile.mkdtemp(prefix="lwprfq-check-"))
-    chosen = set()
-    for experiment, tasks in _present_tasks(groups, committed).items():
-        if sample is not None and len(tasks) > sample:
-            rng = np.random.default_rng(np.random.SeedSequence(ENTROPY, spawn_key=(zlib.crc32(experiment.encode()),)))
-            tasks = [tasks[i] for i in sorted(rng.choice(len(tasks), sample, replace=False))]
-        chosen.update(tasks)
+    if quick:
+        chosen = set(quick_selection(groups, committed))
+    else:
+        chosen = set()
+        for experiment, tasks in _present_tasks(groups, committed).items():
+            if sample is not None and len(tasks) > sample:
+                key = (zlib.crc32(experiment.encode()),)
+                rng = np.random.default_rng(np.random.SeedSequence(ENTROPY, spawn_key=key))
+                tasks = [tasks[i] for i in sorted(rng.choice(len(tasks), sample, replace=False))]
+            chosen.update(tasks)
     t0 = time.perf_counter()
-    run_groups(groups, scratch, n_jobs, progress, select=chosen.__contains__)
-    report = CheckReport(seconds=time.perf_counter() - t0)
+    if chosen:
+        run_groups(groups, scratch, n_jobs, progress, select=chosen.__contains__)
+    report = CheckReport(seconds=time.perf_counter() - t0, committed=committed)
     for group in groups:
         report.identical.setdefault(group.experiment, 0)
         for task in group.tasks():
@@ -75,6 +115,34 @@ def check(groups, committed=None, sample=None, n_jobs: int = 2, scratch=None, pr
             else:
                 report.differ.setdefault(group.experiment, []).append((record_path(committed, task), what))
     return report
+
+
+def quick_selection(groups, committed=None) -> list:
+    """The quick tier's records: one per kind of run of every experiment, at its cheapest setting.
+
+    A kind is an experiment's folder, the set of keys of a setting (each
+    sweep of a sensitivity experiment has its own) and the values of the
+    group's :attr:`~lwprfq.experiments.runner.Group.kinds` keys (method,
+    variant, problem, version; for Table II the number of noise problems).
+    Of each kind it takes the committed record that took least time (its
+    ``meta.seconds``; the first in the experiment's order on a tie).  The
+    choice depends only on the committed records, so it is the same on
+    every machine.
+    """
+    committed = Path(committed) if committed is not None else default_results_dir()
+    chosen = {}
+    for group in groups:
+        for task in group.tasks():
+            path = record_path(committed, task)
+            if not path.exists():
+                continue
+            setting = dict(task.setting)
+            values = tuple((k, setting[k]) for k in group.kinds if k in setting)
+            kind = (task.experiment, tuple(sorted(setting)), values)
+            seconds = read_record(path)["meta"].get("seconds", float("inf"))
+            if kind not in chosen or seconds < chosen[kind][0]:
+                chosen[kind] = (seconds, task)
+    return [task for _, task in chosen.values()]
 
 
 def _present_tasks(groups, folder) -> dict:

@@ -62,19 +62,19 @@ def make_baseline(method: str, features, max_iterations: int, rng: np.random.Gen
 
 
 def run_table1(setting: dict, rng: np.random.Generator) -> dict:
-    return paper._balance_run(setting, rng, lambda data: make_baseline(
+    return paper.balance_run(setting, rng, lambda data: make_baseline(
         setting["method"], pendulum_features(), TREES_TABLE1_ITERATIONS, rng))
 
 
 def run_mountain_car(setting: dict, rng: np.random.Generator, trees_iterations: int = TREES_MC_ITERATIONS) -> dict:
     env = MountainCar()
     features = box_features(env.observation_low, env.observation_high, LSPI_MC_CENTRES)
-    return paper._goal_run(setting, rng, lambda data: make_baseline(setting["method"], features, trees_iterations, rng))
+    return paper.goal_run(setting, rng, lambda data: make_baseline(setting["method"], features, trees_iterations, rng))
 
 
 def run_table2(setting: dict, rng: np.random.Generator, trees_iterations: int = TREES_TABLE2_ITERATIONS) -> dict:
     features = pendulum_features(setting["n_noise"])
-    result, _ = paper._noise_run(setting, rng, lambda data: make_baseline(
+    result, _ = paper.noise_run(setting, rng, lambda data: make_baseline(
         setting["method"], features, trees_iterations, rng))
     return result
 

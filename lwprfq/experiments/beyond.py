@@ -9,7 +9,7 @@
   differences (starts, reward, time limit) do to learning from random data.
 
 Every setting here is ours ([choice]); the paper never ran these problems.
-Both experiments need gymnasium (``pip install "lwprfq[gym]"``).
+Both experiments need gymnasium (a dependency of lwprfq).
 """
 
 from __future__ import annotations
@@ -26,10 +26,12 @@ ACROBOT_GAMMA = 0.99  # [choice] the goal lies ~100 steps away; 0.95 would see i
 ACROBOT_ITERATIONS = 100  # [choice] the horizon 1 / (1 - gamma)
 ACROBOT_D = 5.0  # [choice] wider fields than the paper's d = 25: six inputs spread the data thinner; not swept
 ACROBOT_PENALTY = 1e-4  # [choice] the mountain car's middle penalty
-ACROBOT_SIZES = (20, 50)  # [choice] random episodes (up to 500 steps each); CI scale
-ACROBOT_COSTLY = ("learning_D", "trees", "lspi")  # 2 to 20 times the cost of constant D: in CI at 20 episodes only
-ACROBOT_RUNS = 2  # [choice] CI scale
-#: the full version: python -c "from lwprfq.experiments import beyond; beyond.acrobot(**beyond.ACROBOT_FULL)"
+ACROBOT_SIZES = (20, 50)  # [choice] random episodes (up to 500 steps each)
+ACROBOT_COSTLY = ("learning_D", "trees", "lspi")  # 2 to 20 times the cost of constant D: at 20 episodes only
+ACROBOT_RUNS = 10  # [choice] enough runs for intervals (about 2,000 task-seconds, mostly the trees and LSPI)
+#: a larger grid, every method at every size: about ten hours of task time, extrapolated linearly in the
+#: episodes from the committed records' times (trees and LSPI grow with the data); not computed. The call:
+#: python -c "from lwprfq.experiments import beyond; beyond.acrobot(**beyond.ACROBOT_FULL)"
 ACROBOT_FULL = {"sizes": (20, 50, 100, 200), "costly_sizes": (20, 50, 100, 200), "n_runs": 10}
 ACROBOT_EPISODES = 100  # [choice] evaluation episodes of the greedy policy
 LSPI_CENTRES = 3  # [choice] per input, over the observation box (3^6 = 729 features per action)

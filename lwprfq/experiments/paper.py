@@ -85,7 +85,8 @@ def make_learner(variant: str, d: float, penalty: float, max_iterations: int):
     raise ValueError(f"unknown variant {variant!r}; choose from {TABLE1_VARIANTS}")
 
 
-def _n_rfs(learner) -> list[int]:
+def n_rfs(learner) -> list[int]:
+    """The receptive fields per action of a fitted Fitted-Q learner's last iteration (a record's ``n_rfs``)."""
     return [int(x) for x in learner.history_[-1].n_rfs]
 
 
@@ -95,7 +96,7 @@ def _n_rfs(learner) -> list[int]:
 
 def run_table1(setting: dict, rng: np.random.Generator) -> dict:
     """One Table I run: does a greedy policy balance 3000 steps within 200 iterations?"""
-    return _balance_run(setting, rng, lambda data: make_learner(
+    return balance_run(setting, rng, lambda data: make_learner(
         setting["variant"], setting.get("d", TABLE1_D), setting.get("penalty", TABLE1_PENALTY), TABLE1_MAX_ITERATIONS))
 
 
@@ -107,8 +108,16 @@ def balance_setup(setting: dict, rng: np.random.Generator):
     return env, data, starts, int(rng.integers(2**63))
 
 
-def _balance_run(setting: dict, rng: np.random.Generator, build) -> dict:
-    """The Table I protocol with the learner ``build(data)`` returns."""
+def balance_run(setting: dict, rng: np.random.Generator, build) -> dict:
+    """The Table I protocol with the learner ``build(data)`` returns: the seam the pendulum's experiments share.
+
+    Draws the data, evaluation starts and seed (:func:`balance_setup`), fits
+    the learner with Table I's stopping rule (every start balanced for 3000
+    steps) and returns the record's result: ``success``, ``iterations``,
+    ``n_transitions``, ``n_rfs`` and the ``length_bound`` of each iteration.
+    The baselines and the sensitivity sweeps call it with their own learner,
+    so that their runs share Table I's draws.
+    """
     env, data, starts, eval_seed = balance_setup(setting, rng)
     learner = build(data)
 
@@ -123,7 +132,7 @@ def _balance_run(setting: dict, rng: np.random.Generator, build) -> dict:
         "success": success,
         "iterations": learner.n_iterations_,
         "n_transitions": len(data),
-        "n_rfs": _n_rfs(learner),
+        "n_rfs": n_rfs(learner),
         "length_bound": [h.measured["length_bound"] for h in learner.history_],
     }
 
@@ -142,7 +151,7 @@ def table1(variants=TABLE1_VARIANTS, sizes=TABLE1_SIZES, n_runs=TABLE1_RUNS):
 def run_mountain_car(setting: dict, rng: np.random.Generator) -> dict:
     """One mountain-car run: E[n], success and the Bellman residual of the result."""
     variant = "learning_D" if "penalty" in setting else "constant_D"
-    return _goal_run(setting, rng, lambda data: make_learner(
+    return goal_run(setting, rng, lambda data: make_learner(
         variant, setting.get("d", MC_LEARNING_D), setting.get("penalty", 0.0), MC_MAX_ITERATIONS))
 
 
@@ -158,8 +167,14 @@ def goal_setup(setting: dict, rng: np.random.Generator):
     return env, data, starts, (br_states, br_actions)
 
 
-def _goal_run(setting: dict, rng: np.random.Generator, build) -> dict:
-    """The mountain-car protocol of figures 1 to 4 with the learner ``build(data)`` returns."""
+def goal_run(setting: dict, rng: np.random.Generator, build) -> dict:
+    """The mountain-car protocol of figures 1 to 4 with the learner ``build(data)`` returns.
+
+    Draws what :func:`goal_setup` draws, fits the learner and returns E[n],
+    the share of starts that reach the goal, the Bellman residual on the
+    independent pairs (and Q = 0's), ``n_transitions``, ``iterations`` and
+    ``n_rfs``: the seam of the mountain-car experiments and their baselines.
+    """
     env, data, starts, (br_states, br_actions) = goal_setup(setting, rng)
     learner = build(data)
     learner.fit(data)
@@ -172,7 +187,7 @@ def _goal_run(setting: dict, rng: np.random.Generator, build) -> dict:
         "bellman_residual_zero_q": bellman_residual(env, zero, br_states, br_actions, GAMMA),
         "n_transitions": len(data),
         "iterations": learner.n_iterations_,
-        "n_rfs": _n_rfs(learner),
+        "n_rfs": n_rfs(learner),
     }
 
 
@@ -198,14 +213,22 @@ def run_table2(setting: dict, rng: np.random.Generator) -> dict:
     :mod:`lwprfq.relevance`): the paper's claim that only the relevant
     dimensions are selected.
     """
-    result, learner = _noise_run(setting, rng, lambda data: make_learner("constant_D", TABLE2_D, 0.0, TABLE2_ITERATIONS))
-    result["n_rfs"] = _n_rfs(learner)
-    result["relevance"] = [_relevance_record(m) for m in learner.models_]
+    result, learner = noise_run(setting, rng,
+                                 lambda data: make_learner("constant_D", TABLE2_D, 0.0, TABLE2_ITERATIONS))
+    result["n_rfs"] = n_rfs(learner)
+    result["relevance"] = [relevance_record(m) for m in learner.models_]
     return result
 
 
-def _noise_run(setting: dict, rng: np.random.Generator, build):
-    """The Table II protocol with the learner ``build(data)`` returns: (result, fitted learner)."""
+def noise_run(setting: dict, rng: np.random.Generator, build):
+    """The Table II protocol with the learner ``build(data)`` returns: ``(result, fitted learner)``.
+
+    The pendulum with ``setting["n_noise"]`` noise problems, random
+    trajectories (``setting.get("n_trajectories")``, Table II's 5000 by
+    default), 500 evaluation starts; ``result`` holds ``average_length``,
+    ``n_transitions`` and ``iterations``, to which callers add what they
+    measure on the learner.
+    """
     env = pendulum_with_noise(setting["n_noise"])
     data = random_trajectories(env, setting.get("n_trajectories", TABLE2_TRAJECTORIES), TABLE1_MAX_STEPS, rng=rng)
     starts = env.sample_starts(TABLE2_EVAL_STARTS, rng)
@@ -215,8 +238,12 @@ def _noise_run(setting: dict, rng: np.random.Generator, build):
     return result, learner
 
 
-def _relevance_record(model) -> dict:
-    """Per trusted field, each input's share in the PLS directions (and in D, when D is learnt)."""
+def relevance_record(model) -> dict:
+    """Per trusted field of an LWPR model, each input's share in the PLS directions (and in D, when D is learnt).
+
+    The ``relevance`` entry of a Table II record, one per action: see
+    :func:`lwprfq.relevance.relevance`.
+    """
     from ..relevance import relevance
 
     rel = relevance(model)
@@ -233,8 +260,9 @@ def table2_seed(setting: dict) -> tuple:
 
 @experiment
 def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS):
-    """Table II: the pendulum with each number of noise problems."""
-    return [Group("table2", run_table2, tuple({"n_noise": k} for k in noise), n_runs, protocol=table2_protocol())]
+    """Table II: the pendulum with each number of noise problems (the quick check runs each count once)."""
+    return [Group("table2", run_table2, tuple({"n_noise": k} for k in noise), n_runs, protocol=table2_protocol(),
+                  kinds=("n_noise",))]
 
 
 # ----------------------------------------------------------------------------
@@ -268,8 +296,10 @@ def _heuristic_learner(setting: dict, data, max_iterations: int, penalty: float)
 def run_heuristic(setting: dict, rng: np.random.Generator) -> dict:
     """One run of the heuristic on mountain car (figures' criteria) or the pendulum (Table I's)."""
     if setting["problem"] == "mountain_car":
-        return _goal_run(setting, rng, lambda data: _heuristic_learner(setting, data, MC_MAX_ITERATIONS, HEUR_MC_PENALTY))
-    return _balance_run(setting, rng, lambda data: _heuristic_learner(setting, data, TABLE1_MAX_ITERATIONS, TABLE1_PENALTY))
+        return goal_run(setting, rng,
+                         lambda data: _heuristic_learner(setting, data, MC_MAX_ITERATIONS, HEUR_MC_PENALTY))
+    return balance_run(setting, rng,
+                        lambda data: _heuristic_learner(setting, data, TABLE1_MAX_ITERATIONS, TABLE1_PENALTY))
 
 
 @experiment

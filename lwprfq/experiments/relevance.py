@@ -23,10 +23,10 @@ RUNS = 1  # [choice]
 
 def run_learning_D(setting: dict, rng: np.random.Generator) -> dict:
     """Learning-D Fitted-Q on Table II's data; the relevance of each input to the final models."""
-    result, learner = paper._noise_run(setting, rng, lambda data: paper.make_learner(
+    result, learner = paper.noise_run(setting, rng, lambda data: paper.make_learner(
         "learning_D", paper.TABLE2_D, paper.TABLE1_PENALTY, ITERATIONS))
-    result["n_rfs"] = paper._n_rfs(learner)
-    result["relevance"] = [paper._relevance_record(m) for m in learner.models_]
+    result["n_rfs"] = paper.n_rfs(learner)
+    result["relevance"] = [paper.relevance_record(m) for m in learner.models_]
     return result
 
 
@@ -34,5 +34,5 @@ def run_learning_D(setting: dict, rng: np.random.Generator) -> dict:
 def relevance_learning_D(noise=paper.TABLE2_NOISE, n_runs=RUNS):
     """Learning-D Fitted-Q on Table II's data, one run per number of noise problems."""
     protocol = {**paper.table2_protocol(), "iterations": ITERATIONS, "penalty": paper.TABLE1_PENALTY}
-    return [Group("relevance_learning_D", run_learning_D, tuple({"n_noise": k} for k in noise), n_runs, paper.table2_seed,
-                  protocol)]
+    settings = tuple({"n_noise": k} for k in noise)
+    return [Group("relevance_learning_D", run_learning_D, settings, n_runs, paper.table2_seed, protocol)]

@@ -14,6 +14,12 @@ committed records), so that the workers stay busy to the end.  The joblib
 backend is never fixed here:
 ``with joblib.parallel_config(backend="dask"): ...`` runs the same tasks on a
 Dask cluster.
+
+With ``LWPRFQ_REQUIRE_RECORDS=1`` in the environment, the default results
+folder must already hold every record asked of it: a missing one raises
+:class:`MissingRecordsError` (naming them and the command that computes
+them) instead of being computed.  The test-suite runs the notebooks so,
+against a copy of the committed records.
 """
 
 from __future__ import annotations
@@ -35,13 +41,35 @@ from joblib import Parallel, delayed
 from threadpoolctl import threadpool_limits
 
 from .._io import atomic_write
-from .._openblas import check_kernels
+from .._openblas import check_kernels, pin_kernels
 from .._version import __version__
-from .records import (DEFAULT_RESULTS, RecordError, default_results_dir, is_stale, move_aside, read_record,
-                      setting_key)
+from .records import DEFAULT_RESULTS, RecordError, default_results_dir, is_stale, move_aside, read_record, setting_key
 
 #: Fixed entropy of the project's seed tree; every run's seed derives from it.
 ENTROPY = 20_091_119
+
+#: The environment variable that forbids computing records missing from the default folder.
+REQUIRE_RECORDS = "LWPRFQ_REQUIRE_RECORDS"
+
+
+class MissingRecordsError(RuntimeError):
+    """Records asked for but absent, where :data:`REQUIRE_RECORDS` forbids computing them."""
+
+    def __init__(self, paths, results_dir):
+        self.paths = [Path(p) for p in paths]
+        self.results_dir = Path(results_dir)
+        shown = ", ".join(str(p.relative_to(self.results_dir)) for p in self.paths[:5])
+        more = f" and {len(self.paths) - 5} more" if len(self.paths) > 5 else ""
+        experiments = sorted({p.relative_to(self.results_dir).parts[0] for p in self.paths})
+        super().__init__(
+            f"{len(self.paths)} record(s) missing from {self.results_dir} ({', '.join(experiments)}): {shown}{more}; "
+            f"{REQUIRE_RECORDS} forbids computing them here. `python -m lwprfq reproduce --results "
+            f"{self.results_dir}` computes every missing record (and only those)")
+
+
+def _require_records() -> bool:
+    return os.environ.get(REQUIRE_RECORDS, "") not in ("", "0")
+
 
 @dataclass(frozen=True)
 class Task:
@@ -88,6 +116,9 @@ class Group:
     n_runs: int
     seed_of: Callable | None = None
     protocol: dict = field(default_factory=dict)  #: the constants the runs use (iterations, sizes, d, ...)
+    #: the setting keys whose every value takes its own code path (the quick check covers each; see
+    #: :func:`lwprfq.experiments.audit.quick_selection`); the other keys only size or tune a run
+    kinds: tuple = ("method", "variant", "problem", "version")
 
     @property
     def fingerprint(self) -> str:
@@ -136,29 +167,33 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
     Parameters
     ----------
     groups : list of :class:`Group`
-    results_dir : path, optional
+    results_dir : path, default=None
         Defaults to :func:`default_results_dir`.
-    n_jobs : int
+    n_jobs : int, default=2
         Parallel workers (joblib); results do not depend on it.
-    progress : bool or None
+    progress : bool or None, default=None
         Show a progress bar with the time left; None shows one unless the
         ``CI`` or ``LWPRFQ_QUIET`` environment variable is set.
-    stats : dict, optional
+    stats : dict, default=None
         Filled with the schedule's figures: ``wall`` seconds, and per
         experiment the records ``found`` (of which ``stale``), those
         ``damaged``, the tasks ``computed``, the sum of their
         ``task_seconds`` and the wall time at which the last one ``finished``.
-    recompute_stale : bool
+    recompute_stale : bool, default=False
         Recompute the records made under other protocol constants (their
         fingerprint differs) instead of keeping them.
-    log : callable, optional
+    log : callable, default=None
         Where notices go (damaged and stale records); defaults to stderr.
-    select : callable, optional
+    select : callable, default=None
         ``select(task) -> bool``: only these tasks (how ``reproduce --check``
         recomputes a sample).
-    announce : bool
+    announce : bool, default=False
         Log, per experiment, the records found and the runs to compute
         before computing them.
+
+    With ``results_dir`` left to its default and ``LWPRFQ_REQUIRE_RECORDS=1``
+    in the environment, a task without a sound record raises
+    :class:`MissingRecordsError` instead of running.
 
     A damaged record (see :func:`lwprfq.experiments.records.read_record`) is
     moved aside to ``<name>.damaged`` and recomputed; a stale one is
@@ -167,6 +202,7 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
     (:func:`expected_seconds`), so that no long run is left to finish alone
     while the other workers idle.
     """
+    required = results_dir is None and _require_records()
     results_dir = Path(results_dir) if results_dir is not None else default_results_dir()
     log = log if log is not None else (lambda text: print(text, file=sys.stderr, flush=True))
     run_fn = {g.experiment: g.run_fn for g in groups}
@@ -189,9 +225,12 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
         for experiment, entry in summary.items():
             to_compute = sum(t.experiment == experiment for t in todo)
             log(f"{experiment}: {entry['found']} record(s) found, {to_compute} to compute")
+    if required and todo:
+        raise MissingRecordsError([record_path(results_dir, t) for t in todo], results_dir)
     todo.sort(key=expected_seconds, reverse=True)  # stable: equal estimates keep their order
     t0 = time.perf_counter()
     if todo:
+        pin_kernels()  # the workers started from here load the records' OpenBLAS kernels
         _execute_all(todo, run_fn, protocol, results_dir, n_jobs, progress, summary, t0, len(tasks))
     if stats is not None:
         stats.update(summary)
@@ -251,13 +290,13 @@ def expected_seconds(task: Task) -> float:
     second (a folder without records keeps the given order).  Only the
     order of the estimates matters, for scheduling.
     """
-    by_setting, by_experiment = _recorded_seconds(str(DEFAULT_RESULTS))
+    by_setting, by_experiment = recorded_seconds(str(DEFAULT_RESULTS))
     return by_setting.get((task.experiment, task.key), by_experiment.get(task.experiment, 1.0))
 
 
 @functools.lru_cache(maxsize=4)
-def _recorded_seconds(folder: str) -> tuple[dict, dict]:
-    """Median ``meta.seconds`` per (experiment, setting) and per experiment of the records in ``folder``."""
+def recorded_seconds(folder: str) -> tuple[dict, dict]:
+    """Median ``meta.seconds`` per (experiment, setting key) and per experiment of the records in ``folder``."""
     per_setting, per_experiment = {}, {}
     for path in Path(folder).glob("*/*/run_*.json"):
         try:

@@ -17,9 +17,11 @@ paired run by run:
 - ``table2_sensitivity``: Table II with one and four noise problems against
   d and the number of trajectories (why one noise problem does worst).
 
-The defaults are the settings that fit the CI budget; :data:`FULL` holds
-the keyword arguments of the full grids of the issue, and the notebook
-prints the calls that run them.
+The defaults are the full grids of issue 10 (d = 50, the penalty at every d
+and size, the success test and the curves at every size, the d sweep with
+one and with four noise problems).  CI does not recompute them: the
+notebook reads the committed records, and ``reproduce --check --quick``
+recomputes one record of each group at its cheapest setting.
 """
 
 from __future__ import annotations
@@ -30,37 +32,34 @@ from ..evaluation import average_length, bellman_residual, sample_bellman_residu
 from . import paper
 from .runner import Group, experiment
 
-D_VALUES = (1.0, 2.5, 10.0, 25.0)  # [issue 10] besides Table I's own d = 5; FULL adds 50
-PENALTIES = (1e-6, 1e-2)  # [issue 10] learning D, besides Table I's 1e-4; CI: at d = 5 and 200 trajectories only
-PENALTY_SIZES = (200,)  # FULL: all three sizes, at every d
+D_VALUES = (1.0, 2.5, 10.0, 25.0, 50.0)  # [issue 10] besides Table I's own d = 5
+PENALTIES = (1e-6, 1e-2)  # [issue 10] learning D, besides Table I's 1e-4
+PENALTY_SIZES = paper.TABLE1_SIZES  # [issue 10] the penalty at every size
+PENALTY_D = (paper.TABLE1_D,) + D_VALUES  # [issue 10] and at every d
 EVAL_STARTS = (1, 10)  # [issue 10] besides Table I's 100
-STARTS_SIZES = (200,)  # CI: the success test at the largest size only; FULL: all three
+STARTS_SIZES = paper.TABLE1_SIZES  # [issue 10] the success test at every size
 #: [choice] the iterations after which the balance length is measured: densely over the first ten
 #: (Table I's runs succeed by the fifth), then ever more sparsely to the 200th
 CURVE_AT = (1, 2, 3, 4, 5, 6, 8, 10, 15, 20, 30, 50, 100, 200)
-CURVE_SIZES = (200,)  # CI: the largest size only; FULL: all three
+CURVE_SIZES = paper.TABLE1_SIZES  # [issue 10] the curves at every size
 BR_EVERY = 10  # [choice]
 BR_SIZE = 100  # [choice] a size of figure 1 where E[n] has settled
 BR_PENALTY = 1e-4  # [choice] learning D: figure 2's middle penalty
 TABLE2_NOISE = (1, 4)  # [issue 10]
 TABLE2_D = (2.5, 10.0)  # [issue 10] besides Table II's d = 5
-TABLE2_D_NOISE = (1,)  # CI: d swept with one noise problem only (four: 70 s to minutes per run); FULL: (1, 4)
+TABLE2_D_NOISE = (1, 4)  # [issue 10] d swept with one and with four noise problems
 TABLE2_SIZES = (1000,)  # [issue 10] besides Table II's 5000 trajectories
 
-#: the full grids of issue 10, as keyword arguments of each experiment (the notebook prints the call)
-FULL = {"table1_d": {"d_values": D_VALUES + (50.0,), "starts_sizes": paper.TABLE1_SIZES,
-                     "penalty_d": (paper.TABLE1_D,) + D_VALUES + (50.0,), "penalty_sizes": paper.TABLE1_SIZES},
-        "convergence": {"sizes": paper.TABLE1_SIZES},
-        "table2_sensitivity": {"d_noise": (1, 4)}}
 
 
-def _table1_seed(setting):
+def table1_seed(setting):
+    """The Table I run whose seed, hence data, a sweep's run shares."""
     return "table1", {"variant": setting["variant"], "n_trajectories": setting["n_trajectories"]}
 
 
 @experiment
 def table1_d(d_values=D_VALUES, penalties=PENALTIES, eval_starts=EVAL_STARTS, sizes=paper.TABLE1_SIZES,
-             starts_sizes=STARTS_SIZES, penalty_d=(paper.TABLE1_D,), penalty_sizes=PENALTY_SIZES,
+             starts_sizes=STARTS_SIZES, penalty_d=PENALTY_D, penalty_sizes=PENALTY_SIZES,
              variants=paper.TABLE1_VARIANTS):
     """Table I at other d (every variant), other P (learning D) and other numbers of evaluation starts."""
     by_d = [{"variant": v, "n_trajectories": n, "d": d} for v in variants for n in sizes for d in d_values]
@@ -69,9 +68,9 @@ def table1_d(d_values=D_VALUES, penalties=PENALTIES, eval_starts=EVAL_STARTS, si
     by_starts = [{"variant": v, "n_trajectories": n, "eval_starts": k} for v in variants for n in starts_sizes
                  for k in eval_starts]
     protocol = paper.table1_protocol()
-    return [Group("sensitivity_table1_d", paper.run_table1, tuple(by_d + by_p), paper.TABLE1_RUNS, _table1_seed,
+    return [Group("sensitivity_table1_d", paper.run_table1, tuple(by_d + by_p), paper.TABLE1_RUNS, table1_seed,
                   protocol),
-            Group("sensitivity_table1_starts", paper.run_table1, tuple(by_starts), paper.TABLE1_RUNS, _table1_seed,
+            Group("sensitivity_table1_starts", paper.run_table1, tuple(by_starts), paper.TABLE1_RUNS, table1_seed,
                   protocol)]
 
 
@@ -90,7 +89,7 @@ def run_convergence(setting: dict, rng: np.random.Generator) -> dict:
     learner.fit(data, callback=measure)
     curve = [(h.iteration, h.measured["length"]) for h in learner.history_ if h.measured]
     return {"iterations": [i for i, _ in curve], "length": [v for _, v in curve], "n_transitions": len(data),
-            "n_rfs": paper._n_rfs(learner)}
+            "n_rfs": paper.n_rfs(learner)}
 
 
 @experiment
@@ -98,7 +97,7 @@ def convergence(sizes=CURVE_SIZES, variants=paper.TABLE1_VARIANTS):
     """The balance length along all 200 iterations, per variant (Table I's data)."""
     settings = tuple({"variant": v, "n_trajectories": n} for v in variants for n in sizes)
     protocol = {**paper.table1_protocol(), "curve_at": CURVE_AT}
-    return [Group("sensitivity_convergence", run_convergence, settings, paper.TABLE1_RUNS, _table1_seed, protocol)]
+    return [Group("sensitivity_convergence", run_convergence, settings, paper.TABLE1_RUNS, table1_seed, protocol)]
 
 
 def run_bellman_readings(setting: dict, rng: np.random.Generator) -> dict:
@@ -123,7 +122,7 @@ def run_bellman_readings(setting: dict, rng: np.random.Generator) -> dict:
             "n_transitions": len(data)}
 
 
-def _mountain_car_seed(setting):
+def mountain_car_seed(setting):
     """Figure 1's d = 25 run of the same size: the same data, pairs and evaluation draws."""
     return "mountain_car_constant_D", {"d": paper.MC_LEARNING_D, "n_trajectories": setting["n_trajectories"]}
 
@@ -134,17 +133,17 @@ def bellman_readings(size=BR_SIZE):
     settings = tuple({"variant": v, "n_trajectories": size} for v in ("constant_D", "learning_D"))
     protocol = {**paper.mountain_car_protocol(), "every": BR_EVERY}
     return [Group("sensitivity_bellman", run_bellman_readings, settings[:1], paper.MC_RUNS_CONSTANT,
-                  _mountain_car_seed, protocol),
+                  mountain_car_seed, protocol),
             Group("sensitivity_bellman", run_bellman_readings, settings[1:], paper.MC_RUNS_LEARNING,
-                  _mountain_car_seed, protocol)]
+                  mountain_car_seed, protocol)]
 
 
 def run_table2_sensitivity(setting: dict, rng: np.random.Generator) -> dict:
     """A Table II run at another d or number of trajectories (constant D, 300 iterations)."""
     d = setting.get("d", paper.TABLE2_D)
-    result, learner = paper._noise_run(setting, rng, lambda data: paper.make_learner(
+    result, learner = paper.noise_run(setting, rng, lambda data: paper.make_learner(
         "constant_D", d, 0.0, paper.TABLE2_ITERATIONS))
-    result["n_rfs"] = paper._n_rfs(learner)
+    result["n_rfs"] = paper.n_rfs(learner)
     return result
 
 

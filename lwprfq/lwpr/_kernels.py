@@ -33,11 +33,8 @@ from ._layout import (
     BETA,
     BETA0,
     BISQUARE,
-    C,
-    D,
     DIAG_ONLY,
     FINAL_LAMBDA,
-    H,
     INIT_ALPHA,
     INIT_D,
     INIT_LAMBDA,
@@ -46,7 +43,6 @@ from ._layout import (
     KERNEL,
     LAM,
     LOG_ALPHA,
-    M,
     MEAN_X,
     META,
     META_H,
@@ -59,10 +55,8 @@ from ._layout import (
     N_RFS,
     N_SCAL,
     N_VEC,
-    P,
     PENALTY,
     RR,
-    S,
     SS2,
     SSP,
     SSY,
@@ -73,12 +67,18 @@ from ._layout import (
     SXY,
     TAU_LAMBDA,
     TRUST,
-    U,
     UPDATE_D,
     VAR_X,
-    W,
     W_GEN,
     W_PRUNE,
+    C,
+    D,
+    H,
+    M,
+    P,
+    S,
+    U,
+    W,
 )
 
 # Activation below which a receptive field is not updated by a sample.
@@ -120,7 +120,7 @@ def diag_row(mat, i):
 
 @inline
 def mahalanobis(n, k, x, mat, vec, diag_only, dx):
-    """q = (x - c)^T D (x - c) of field k; leaves x - c in ``dx``."""
+    """Q = (x - c)^T D (x - c) of field k; leaves x - c in ``dx``."""
     for i in range(n):
         dx[i] = x[i] - vec[k, C, i]
     q = 0.0
@@ -341,7 +341,8 @@ def metric_step(k, rr, r, m, mat, meta, rate, trans, wW, dJ1dw, ddJ1dwdw, max_m,
 
 
 @inline
-def update_metric(n_in, k, x, w, w_dq, w_dqdq, e_cv, e, mat, vec, proj, scal, nreg, par, dwdM, dJdM, ddwdMdM, ddJ2dMdM, ps, pse, dx):
+def update_metric(n_in, k, x, w, w_dq, w_dqdq, e_cv, e, mat, vec, proj, scal, nreg, par, dwdM, dJdM, ddwdMdM, ddJ2dMdM,
+                  ps, pse, dx):
     """Gradient step on the penalised leave-one-out cost (eq. 10) w.r.t. M.
 
     Follows Vijayakumar et al. (2005), section 3.2, with the safety measures
@@ -1003,7 +1004,8 @@ def active_fields(n_in, x, q_cut, cutoff, kernel, diag_only, centre, metric, cen
         field_distances(n_in, x, centre_t, diag_t, qs, 0.0)
     m = 0
     for t in range(qs.shape[0]):
-        m = admit(t, qs[t] if diag_only else full_distance(n_in, x, t, centre, metric), q_cut, cutoff, kernel, act, act_w, m)
+        q = qs[t] if diag_only else full_distance(n_in, x, t, centre, metric)
+        m = admit(t, q, q_cut, cutoff, kernel, act, act_w, m)
     return m
 
 

@@ -19,10 +19,10 @@ not have.  A discarded side may divide by zero: vector division gives inf
 there, never an exception.
 
 :func:`update` and the one-line helpers are compiled apart and linked into
-their callers' cached code (:mod:`lwprfq._constant_d` calls them too);
+their callers' cached code (:mod:`lwprfq.lwpr.replay` calls them too);
 numba's on-disk cache does not notice when a callee changes, so after
-editing this module clear ``lwprfq/__pycache__`` (or set
-``NUMBA_CACHE_DIR``) before measuring or testing.
+editing this module clear the caches (``find lwprfq -name '*.nb[ci]' -delete``,
+or set ``NUMBA_CACHE_DIR``) before measuring or testing.
 """
 
 from __future__ import annotations
@@ -215,7 +215,8 @@ def _regression(n, lo, hi, nr, ymz, w, buf):
         put(buf, row_proj(n, L.S, j), full, m, sj)
         if j + 1 < hi:
             for i in range(n):
-                st(buf, row_xres(n, j + 1, i), sub(ld(buf, row_xres(n, j, i)), mul(ld(buf, row_pvec(n, L.P, j, i)), sj)))
+                st(buf, row_xres(n, j + 1, i),
+                   sub(ld(buf, row_xres(n, j, i)), mul(ld(buf, row_pvec(n, L.P, j, i)), sj)))
     yres = splat(0.0)
     for j in range(hi):
         yres = add(yres, mul(ld(buf, row_proj(n, L.BETA, j)), ld(buf, row_proj(n, L.S, j))))

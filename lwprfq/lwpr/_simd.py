@@ -20,8 +20,7 @@ from __future__ import annotations
 import numpy as np
 from llvmlite import ir
 from numba import types
-from numba.core import config
-from numba.core import cgutils
+from numba.core import cgutils, config
 from numba.extending import intrinsic, models, register_model
 
 WIDTH = 4
@@ -196,7 +195,7 @@ def gt(typingctx, a, b):
 
 @intrinsic
 def select(typingctx, m, a, b):
-    """a in the lanes where m holds, b elsewhere."""
+    """A in the lanes where m holds, b elsewhere."""
     if m != b1x4 or a != f64x4 or b != f64x4:
         return None
 

@@ -83,46 +83,46 @@ class LWPR:
 
     Parameters
     ----------
-    n_in : int or None
+    n_in : int or None, default=None
         Input dimension; ``None`` takes it from the first data seen.
-    n_out : int or None
+    n_out : int or None, default=None
         Output dimension, each output with its own set of RFs; ``None``
         takes it from the first targets (1 for a 1-D ``y``).
-    init_D : float, array of shape (n_in,) or (n_in, n_in)
+    init_D : float, array of shape (n_in,) or (n_in, n_in), default=25.0
         Distance metric of a new RF (in normalised input units): a scalar
         ``d`` means ``d * I``, a vector a diagonal matrix.  It must be
         symmetric positive definite, and diagonal when ``diag_only``.
-    init_alpha : float or array of shape (n_in, n_in)
+    init_alpha : float or array of shape (n_in, n_in), default=50.0
         Initial learning rate(s) of the metric update.
-    w_gen : float in (0, 1)
+    w_gen : float in (0, 1), default=0.1
         A sample activating no RF above this creates a new RF.
-    w_prune : float > 0
+    w_prune : float > 0, default=1.0
         When two RFs are both activated above this, the wider one is
         removed (``>= 1`` disables pruning for the Gaussian kernel).
-    penalty : float >= 0
+    penalty : float >= 0, default=1e-6
         Weight P of the penalty on the size of D in eq. (10).
-    init_lambda, final_lambda, tau_lambda : float
+    init_lambda, final_lambda, tau_lambda : float, defaults 0.999, 0.99999 and 0.9999
         The forgetting factor of each projection starts at ``init_lambda``
         and moves towards ``final_lambda`` with rate ``1 - tau_lambda`` at
         each update of its RF.
-    add_threshold : float > 0
+    add_threshold : float > 0, default=0.5
         Ratio of successive cross-validation errors below which a PLS
         projection is added.
-    init_S2 : float > 0
+    init_S2 : float > 0, default=1e-10
         Initial sum of squared projections (a regulariser of beta).
-    meta : bool
+    meta : bool, default=False
         Learn the metric's learning rates with IDBD.
-    meta_rate : float > 0
+    meta_rate : float > 0, default=250.0
         Meta learning rate.
-    diag_only : bool
+    diag_only : bool, default=True
         Keep D diagonal.
-    update_D : bool
+    update_D : bool, default=True
         Learn the distance metrics; ``False`` keeps every D at its initial value.
-    kernel : {"gaussian", "bisquare"}
+    kernel : {"gaussian", "bisquare"}, default="gaussian"
         Weighting kernel.
-    norm_in : float or array of shape (n_in,)
+    norm_in : float or array of shape (n_in,), default=1.0
         Inputs are divided by this before anything else.
-    norm_out : float or array of shape (n_out,)
+    norm_out : float or array of shape (n_out,), default=1.0
         Targets are divided by this; predictions are multiplied back.
 
     Attributes
@@ -133,6 +133,25 @@ class LWPR:
         Same as ``n_in_`` (scikit-learn's name).
     n_data_ : int
         Number of samples seen since the last reset.
+
+    Examples
+    --------
+    The cross function of Vijayakumar et al. from 500 noisy samples, 20 epochs:
+
+    >>> import numpy as np
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.datasets import cross2d, cross_data
+    >>> X, y = cross_data(500, seed=0)
+    >>> model = LWPR(2, init_D=50.0, init_alpha=250.0, w_gen=0.2).fit(X, y, n_epochs=20, shuffle=True,
+    ...                                                               random_state=0)
+    >>> grid = np.random.default_rng(1).uniform(-1, 1, (1000, 2))
+    >>> nmse = np.mean((model.predict(grid) - cross2d(grid)) ** 2) / np.var(cross2d(grid))
+    >>> print(f"nMSE {nmse:.3f} with {model.n_rfs} receptive fields")
+    nMSE 0.058 with 49 receptive fields
+    >>> y_hat, conf = model.predict(X[:3], return_conf=True)    # confidence bounds too
+    >>> y_hat.shape, conf.shape
+    ((3,), (3,))
+    >>> y0 = model.update(X[0], y[0])         # one more sample, incrementally (returns the prediction at X[0])
 
     Notes
     -----
@@ -317,9 +336,11 @@ class LWPR:
         checked = self.__dict__.get("_checked")
         if checked is None:
             if self.n_in is not None and self.n_in != self.n_in_:
-                raise ValueError(f"n_in was changed to {self.n_in} on a model fitted with n_in={self.n_in_}; call fit() to start afresh")
+                raise ValueError(f"n_in was changed to {self.n_in} on a model fitted with n_in={self.n_in_}; "
+                                 "call fit() to start afresh")
             if self.n_out is not None and self.n_out != self.n_out_:
-                raise ValueError(f"n_out was changed to {self.n_out} on a model fitted with n_out={self.n_out_}; call fit() to start afresh")
+                raise ValueError(f"n_out was changed to {self.n_out} on a model fitted with n_out={self.n_out_}; "
+                                 "call fit() to start afresh")
             if bool(self.diag_only) != self._diag_only_fitted:
                 raise ValueError("diag_only cannot change on a fitted model; call fit() to start afresh")
             checked = self._check_params(self.n_in_, self.n_out_)
@@ -528,7 +549,7 @@ class LWPR:
 
         Parameters
         ----------
-        init_D_rows : array of shape (n_samples, n_in), optional
+        init_D_rows : array of shape (n_samples, n_in), default=None
             One positive diagonal metric per row, in the units of ``init_D``
             (normalised inputs): a receptive field created by row i starts
             with ``D = diag(init_D_rows[i])`` instead of ``init_D`` (or the
@@ -555,13 +576,13 @@ class LWPR:
 
         Parameters
         ----------
-        n_epochs : int
+        n_epochs : int, default=1
             Passes over the data.
-        shuffle : bool
+        shuffle : bool, default=False
             Present each pass in a new random order.
-        random_state : None, int, SeedSequence or Generator
+        random_state : None, int, SeedSequence or Generator, default=None
             Source of the shuffling order.
-        init_D_rows : array of shape (n_samples, n_in), optional
+        init_D_rows : array of shape (n_samples, n_in), default=None
             Per-row initial metrics, as in :meth:`partial_fit`; shuffled with X.
         """
         X, Y = self._check_XY(X, y)
@@ -587,7 +608,8 @@ class LWPR:
             raise ValueError("init_D_rows needs diag_only=True: it holds diagonal metrics")
         rows = as_float_array(rows, "init_D_rows", 2)
         if rows.shape != X.shape:
-            raise ValueError(f"init_D_rows must have shape {X.shape} (one diagonal metric per row of X), got {rows.shape}")
+            raise ValueError(f"init_D_rows must have shape {X.shape} (one diagonal metric per row of X), "
+                             f"got {rows.shape}")
         if not np.all(rows > 0):
             bad = np.argwhere(~(rows > 0))[0]
             raise ValueError(f"init_D_rows must be positive, got {rows[tuple(bad)]} at index ({bad[0]}, {bad[1]})")
@@ -639,9 +661,9 @@ class LWPR:
         Parameters
         ----------
         X : array of shape (n_samples, n_in)
-        return_conf : bool
+        return_conf : bool, default=False
             Also return the confidence bounds (one standard deviation).
-        cutoff : float
+        cutoff : float, default=0.001
             RFs activated at or below this are ignored.
 
         Returns

@@ -1,23 +1,14 @@
-"""Tables and figures of the paper, from the experiments' records.
-
-Nothing here computes an experiment: everything reads the records under the
-results folder (see :mod:`lwprfq.experiments.runner`), so regenerating
-``paper_figures/`` takes seconds.  One matplotlib style for every figure is
-set by :func:`style`.
-"""
+"""The paper's tables and figures (Table I, Table II, figures 1 to 4, section VI's heuristic), from the records."""
 
 from __future__ import annotations
 
-import csv
-import io
 import re
-from collections import defaultdict
 
 import numpy as np
 
-from .experiments.paper import TABLE1_MAX_STEPS
-from .experiments.records import load_records  # noqa: F401  (the records the tables read)
-from .stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
+from ..experiments.paper import TABLE1_MAX_STEPS
+from ..stats import interval_text, mean_interval, median_interval, proportion_interval
+from .common import group_by, mean_columns, success_columns
 
 #: The paper's published numbers, for the columns beside ours.
 PAPER_TABLE1 = {
@@ -30,47 +21,16 @@ PAPER_FIGURES = {
     "E[n]": "40 to 60 steps (constant D); unstable with learnt D",
     "bellman_residual": "around 1e-6 (constant D); unstable with learnt D",
 }
-VARIANT_NAMES = {"constant_D": "LWPR + Fitted-Q, constant D", "learning_D": "LWPR + Fitted-Q, D learning", "online": "Online version"}
-
-STYLE = {
-    "figure.figsize": (6.0, 4.0),
-    "figure.dpi": 110,
-    "savefig.dpi": 150,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "font.size": 10,
-    "legend.frameon": False,
-    "lines.marker": "o",
-    "lines.markersize": 4,
-}
-
-
-def use_style() -> None:
-    """Switch matplotlib to the project's one style (notebooks call this first).
-
-    It updates the global parameters rather than using ``rc_context``, whose
-    exit also restores the backend and stops Jupyter showing later figures.
-    """
-    import matplotlib
-
-    matplotlib.rcParams.update(STYLE)
-
-
-# ----------------------------------------------------------------------------
-# tables
-
+VARIANT_NAMES = {"constant_D": "LWPR + Fitted-Q, constant D", "learning_D": "LWPR + Fitted-Q, D learning",
+                 "online": "Online version"}
 
 def table1_rows(records) -> list[dict]:
     """Successes out of runs, per variant and training-set size, beside the paper's."""
-    groups = defaultdict(list)
-    for r in records:
-        groups[(r["setting"]["variant"], r["setting"]["n_trajectories"])].append(r["result"])
+    groups = group_by(records, ("variant", "n_trajectories"))
     rows = []
     for variant in PAPER_TABLE1:
         for size in sorted({s for v, s in groups if v == variant}):
-            runs = groups[(variant, size)]
+            runs = [r["result"] for r in groups[(variant, size)]]
             won = [x for x in runs if x["success"]]
             rows.append({
                 "variant": variant,
@@ -85,33 +45,9 @@ def table1_rows(records) -> list[dict]:
     return rows
 
 
-def success_columns(successes: int, runs: int, paper: int | None, paper_runs: int = 10) -> dict:
-    """The exact 95 % interval of the success probability and, beside a paper's count, Fisher's p."""
-    out = {"success_95ci": interval_text(*proportion_interval(successes, runs))}
-    if paper is not None:
-        out["fisher_p"] = fisher_p(successes, runs, paper, paper_runs)
-    return out
-
-
-def mean_columns(name: str, values, bounds=None) -> dict:
-    """Mean and standard deviation of ``values`` over runs; with ``bounds``, the t interval too.
-
-    The columns are ``name``, ``name_sd`` and ``name_95ci``; ``bounds`` is the
-    range the mean can take (see :func:`lwprfq.stats.mean_interval`).
-    """
-    x = np.asarray(values, dtype=float)
-    ok = x[np.isfinite(x)]
-    out = {name: float(ok.mean()) if ok.size else float("nan"), name + "_sd": float(ok.std()) if ok.size else float("nan")}
-    if bounds is not None:
-        out[name + "_95ci"] = interval_text(*mean_interval(ok, bounds=bounds))
-    return out
-
-
 def table2_rows(records) -> list[dict]:
     """Table II's average balance time per number of noise problems: mean, sd, t interval, paper."""
-    groups = defaultdict(list)
-    for r in records:
-        groups[r["setting"]["n_noise"]].append(r["result"])
+    groups = {k: [r["result"] for r in runs] for k, runs in group_by(records, "n_noise").items()}
     return [
         {
             "n_noise": k,
@@ -126,11 +62,9 @@ def table2_rows(records) -> list[dict]:
 
 def mountain_car_rows(records, parameter: str) -> list[dict]:
     """Mean and spread of E[n], success and Bellman residual per (parameter, size)."""
-    groups = defaultdict(list)
-    for r in records:
-        groups[(r["setting"][parameter], r["setting"]["n_trajectories"])].append(r["result"])
     rows = []
-    for (value, size), runs in sorted(groups.items()):
+    for (value, size), group in sorted(group_by(records, (parameter, "n_trajectories")).items()):
+        runs = [r["result"] for r in group]
         en = np.array([x["E[n]"] for x in runs], dtype=float)
         row = {parameter: value, "n_trajectories": size, "runs": len(runs)}
         for name, arr, bounds in (
@@ -168,13 +102,11 @@ def heuristic_rows(records, grid_records=(), sizes=None) -> list[dict]:
     Mountain-car records give E[n], success and the Bellman residual;
     pendulum records the successes of ten (Table I's test).
     """
-    groups = defaultdict(list)
-    for r in list(grid_records) + list(records):
-        size = r["setting"]["n_trajectories"]
-        if sizes is None or size in sizes:
-            groups[(heuristic_label(r["setting"]), size)].append(r["result"])
+    chosen = [r for r in list(grid_records) + list(records) if sizes is None or r["setting"]["n_trajectories"] in sizes]
     rows = []
-    for (label, size), runs in groups.items():
+    groups = group_by(chosen, lambda r: (heuristic_label(r["setting"]), r["setting"]["n_trajectories"]))
+    for (label, size), group in groups.items():
+        runs = [r["result"] for r in group]
         row = {"method": label, "n_trajectories": size, "runs": len(runs),
                "rfs_per_action": float(np.mean([np.mean(x["n_rfs"]) for x in runs]))}
         if "E[n]" in runs[0]:
@@ -217,41 +149,9 @@ def plot_heuristic(mc_rows, pend_rows, axes=None):
     plabels = [r["method"] for r in pend_rows]
     axes[1].bar(np.arange(len(plabels)), [r["successes"] for r in pend_rows], 0.6, color="C2")
     axes[1].set_xticks(np.arange(len(plabels)), plabels, rotation=40, ha="right")
-    axes[1].set(ylabel="successful runs of 10", title=f"pendulum, {pend_rows[0]['n_trajectories']} trajectories", ylim=(0, 10.5))
+    axes[1].set(ylabel="successful runs of 10", title=f"pendulum, {pend_rows[0]['n_trajectories']} trajectories",
+                ylim=(0, 10.5))
     return axes
-
-
-def markdown(rows: list[dict], columns: list[str] | None = None, digits: int = 3) -> str:
-    """A Markdown table of rows (dicts), numbers rounded to ``digits`` significant figures."""
-    if not rows:
-        return "(no records)"
-    columns = columns or list(dict.fromkeys(k for r in rows for k in r))  # rows may differ in their keys
-
-    def cell(v):
-        if v is None:
-            return "-"
-        if isinstance(v, float):
-            return number_text(v, digits)
-        return str(v)
-
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(cell(r.get(c)) for c in columns) + " |" for r in rows]
-    return "\n".join(lines)
-
-
-def csv_text(rows: list[dict]) -> str:
-    if not rows:
-        return ""
-    buf = io.StringIO()
-    columns = list(dict.fromkeys(k for r in rows for k in r))  # rows may differ, e.g. in their inputs
-    writer = csv.DictWriter(buf, fieldnames=columns, restval="")
-    writer.writeheader()
-    writer.writerows(rows)
-    return buf.getvalue()
-
-
-# ----------------------------------------------------------------------------
-# figures
 
 
 def plot_mountain_car(rows: list[dict], parameter: str, criterion: str, ax=None, label=None):
@@ -287,31 +187,6 @@ def plot_mountain_car(rows: list[dict], parameter: str, criterion: str, ax=None,
                    "bellman_residual": "Bellman residual, median and quartiles"}[criterion])
     ax.set_title(label or "")
     ax.legend()
-    return ax
-
-
-def rf_ellipse(center, D, w: float = 0.1, n: int = 100) -> np.ndarray:
-    """Points (n, 2) of the contour where a 2-D receptive field's activation is ``w``."""
-    radius = np.sqrt(-2.0 * np.log(w))
-    vals, vecs = np.linalg.eigh(np.asarray(D)[:2, :2])
-    t = np.linspace(0, 2 * np.pi, n)
-    circle = np.stack([np.cos(t), np.sin(t)])
-    return (vecs @ (circle * (radius / np.sqrt(vals))[:, None])).T + np.asarray(center)[:2]
-
-
-def plot_receptive_fields(model, ax=None, w: float = 0.1, output: int = 0, **line):
-    """Draw each receptive field of a 2-D LWPR model as its activation-``w`` ellipse."""
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        _, ax = plt.subplots()
-    rfs = model.receptive_fields(output)
-    opts = {"color": "C3", "lw": 0.8, "marker": ""} | line
-    for c, D in zip(rfs.center, rfs.D):
-        pts = rf_ellipse(c, D, w)
-        ax.plot(pts[:, 0], pts[:, 1], **opts)
-    ax.plot(rfs.center[:, 0], rfs.center[:, 1], "+", color=opts["color"], ms=5, lw=0)
-    ax.set_aspect("equal")
     return ax
 
 

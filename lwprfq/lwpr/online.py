@@ -1,5 +1,9 @@
 """The compiled pass of on-line Fitted-Q over LWPR models (one per action).
 
+The interface on-line Fitted-Q uses (``lwprfq.fitted_q``):
+:func:`compiled_pass_applies` and :func:`lwpr_pass`; the rest drives the
+package's private kernels.
+
 For every transition in order: the target ``r + gamma max_a Q(s', a)`` from
 the current models (``r`` alone when s' is terminal), then one LWPR update of
 the model of the action taken.  All per-action stores go to the kernel as
@@ -11,11 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lwpr.model import is_plain
 # these kernels inline helpers of _kernels, and numba's disk cache checks only
 # this file: after changing _kernels, clear the caches (README, LWPR in a few lines)
-from .lwpr import _kernels as K
-from .lwpr import _layout as L
+from . import _kernels as K
+from . import _layout as L
+from .model import is_plain
 
 CUTOFF = 0.001  # LWPR.predict's default
 
@@ -45,7 +49,8 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
     row = 0
     while row < S.shape[0]:
         fields = tuple(tuple(getattr(st, f) for st in stores) for f in L.RFStore.FIELDS)
-        row, full = _pass(checked["dims"], S, A, R, S2, terminal, gamma, CUTOFF, *fields, checked["par"], checked["init"], row, *scratch,
+        row, full = _pass(checked["dims"], S, A, R, S2, terminal, gamma, CUTOFF, *fields, checked["par"],
+                          checked["init"], row, *scratch,
                           np.zeros((0, n_in)), *one_row)
         if full >= 0:
             stores[full].reserve(1)
@@ -54,7 +59,8 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
 
 
 @K.jit_no_refcount
-def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start, ws_mats, ws_vecs, ws_xres,
+def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start,
+          ws_mats, ws_vecs, ws_xres,
           no_rows, x_row, y_row, yp_row):
     # each update goes through update_rows as a one-row batch: the per-sample
     # step is compiled once per dimension for every caller (13 s each)
@@ -68,7 +74,8 @@ def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, 
         if not T[row]:
             best = -np.inf
             for b in range(n_act):
-                qb = K.predict_one(n_in, S2[row], cutoff, mats[b], pvecs[b], projs[b], vecs[b], scals[b], nregs[b], counts[b], par, dx, s, xu)
+                qb = K.predict_one(n_in, S2[row], cutoff, mats[b], pvecs[b], projs[b], vecs[b], scals[b], nregs[b],
+                                   counts[b], par, dx, s, xu)
                 best = max(best, qb)
             target += gamma * best
         a = A[row]
@@ -77,6 +84,6 @@ def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, 
         for i in range(n_in):
             x_row[0, i] = S[row, i]
         y_row[0] = target
-        K.update_rows(dims, x_row, y_row, np.int64(0), mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a], counts[a],
-                      par, init, yp_row, ws_mats, ws_vecs, ws_xres, no_rows)
+        K.update_rows(dims, x_row, y_row, np.int64(0), mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a],
+                      counts[a], par, init, yp_row, ws_mats, ws_vecs, ws_xres, no_rows)
     return n, -1

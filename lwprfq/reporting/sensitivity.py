@@ -8,24 +8,21 @@ trajectories point (they share seeds, hence data; see
 
 from __future__ import annotations
 
-from collections import defaultdict
-
 import numpy as np
 
-from .experiments import paper
-from .report import PAPER_TABLE1, mean_columns, success_columns
-from .stats import fisher_p, interval_text, median_interval, proportion_interval
+from ..experiments import paper
+from ..stats import fisher_p, interval_text, median_interval, proportion_interval
+from .common import group_by, mean_columns, success_columns
+from .paper import PAPER_TABLE1
 
 SIZES = paper.TABLE1_SIZES
 
 
 def _successes(records, key) -> dict:
     """{key(setting): {size: (successes, runs)}}."""
-    out = defaultdict(lambda: defaultdict(lambda: [0, 0]))
-    for r in records:
-        cell = out[key(r["setting"])][r["setting"]["n_trajectories"]]
-        cell[0] += bool(r["result"]["success"])
-        cell[1] += 1
+    out = {}
+    for (k, size), runs in group_by(records, lambda r: (key(r["setting"]), r["setting"]["n_trajectories"])).items():
+        out.setdefault(k, {})[size] = (sum(bool(r["result"]["success"]) for r in runs), len(runs))
     return out
 
 
@@ -54,7 +51,7 @@ def table1_by_d(sweep, table1) -> list[dict]:
     rows = []
     for variant in PAPER_TABLE1:
         for d in sorted({d for v, d in list(base) + list(swept) if v == variant}):
-            counts = (base if d == paper.TABLE1_D else swept)[(variant, d)]
+            counts = (base if d == paper.TABLE1_D else swept).get((variant, d), {})
             rows.append({"d": d, **_pattern_row(variant, counts)})
     return sorted(rows, key=lambda r: (list(PAPER_TABLE1).index(r["variant"]), r["d"]))
 
@@ -65,19 +62,18 @@ def table1_by_penalty(sweep, table1) -> list[dict]:
     base = _successes([r for r in table1 if r["setting"]["variant"] == "learning_D"
                        and r["setting"]["n_trajectories"] in sizes], lambda s: (paper.TABLE1_D, paper.TABLE1_PENALTY))
     swept = _successes([r for r in sweep if "penalty" in r["setting"]], lambda s: (s["d"], s["penalty"]))
-    rows = [{"d": d, "penalty": p, **_pattern_row("learning_D", counts)} for (d, p), counts in {**base, **swept}.items()]
+    rows = [{"d": d, "penalty": p, **_pattern_row("learning_D", counts)}
+            for (d, p), counts in {**base, **swept}.items()]
     return sorted(rows, key=lambda r: (r["d"], r["penalty"]))
 
 
 def table1_by_starts(sweep, table1) -> list[dict]:
     """Successes of ten per variant and number of evaluation starts of the success test."""
     sizes = {r["setting"]["n_trajectories"] for r in sweep}
-    groups = defaultdict(list)
-    for r in sweep:
-        groups[(r["setting"]["variant"], r["setting"]["eval_starts"], r["setting"]["n_trajectories"])].append(r)
-    for r in table1:
-        if r["setting"]["n_trajectories"] in sizes:
-            groups[(r["setting"]["variant"], paper.TABLE1_EVAL_STARTS, r["setting"]["n_trajectories"])].append(r)
+    chosen = list(sweep) + [r for r in table1 if r["setting"]["n_trajectories"] in sizes]  # Table I: 100 starts
+    groups = group_by(chosen, lambda r: (r["setting"]["variant"],
+                                         r["setting"].get("eval_starts", paper.TABLE1_EVAL_STARTS),
+                                         r["setting"]["n_trajectories"]))
     rows = []
     for (variant, starts, size), runs in groups.items():
         k = sum(bool(r["result"]["success"]) for r in runs)
@@ -105,11 +101,9 @@ def best_d(rows) -> list[dict]:
 
 def convergence_rows(records, goal: float = paper.TABLE1_MAX_STEPS) -> list[dict]:
     """Per variant: runs reaching the goal at some iteration, and those that lose it by the last one."""
-    groups = defaultdict(list)
-    for r in records:
-        groups[(r["setting"]["variant"], r["setting"]["n_trajectories"])].append(r["result"])
     rows = []
-    for (variant, size), runs in groups.items():
+    for (variant, size), group in group_by(records, ("variant", "n_trajectories")).items():
+        runs = [r["result"] for r in group]
         first = [next((i for i, v in zip(x["iterations"], x["length"]) if v >= goal), None) for x in runs]
         reached = [f for f in first if f is not None]
         final = np.array([x["length"][-1] for x in runs])
@@ -151,11 +145,9 @@ def plot_convergence(records, ax=None, size: int | None = None):
 
 def bellman_rows(records, at=(1, 10, 50, 150)) -> list[dict]:
     """Median (bootstrap interval) of eq. 11 per variant and reading at a few iterations, and Q = 0's score."""
-    groups = defaultdict(list)
-    for r in records:
-        groups[r["setting"]["variant"]].append(r["result"])
     rows = []
-    for variant, runs in groups.items():
+    for variant, group in group_by(records, "variant").items():
+        runs = [r["result"] for r in group]
         for reading in ("independent", "training"):
             row = {"variant": variant, "reading": reading, "runs": len(runs)}
             its = runs[0]["iterations"]
@@ -197,13 +189,12 @@ def plot_bellman(records, ax=None):
 def table2_sensitivity_rows(sweep, table2) -> list[dict]:
     """Average balance length per (k, d, trajectories), Table II's own runs as d = 5 and 5000 trajectories."""
     noise = {r["setting"]["n_noise"] for r in sweep}
-    groups = defaultdict(list)
-    for r in sweep + [r for r in table2 if r["setting"]["n_noise"] in noise]:
-        s = r["setting"]
-        groups[(s["n_noise"], s.get("d", paper.TABLE2_D), s.get("n_trajectories", paper.TABLE2_TRAJECTORIES))].append(
-            r["result"])
+    chosen = sweep + [r for r in table2 if r["setting"]["n_noise"] in noise]
+    groups = group_by(chosen, lambda r: (r["setting"]["n_noise"], r["setting"].get("d", paper.TABLE2_D),
+                                         r["setting"].get("n_trajectories", paper.TABLE2_TRAJECTORIES)))
     rows = []
-    for (k, d, n), runs in sorted(groups.items()):
+    for (k, d, n), group in sorted(groups.items()):
+        runs = [r["result"] for r in group]
         rows.append({"n_noise": k, "d": d, "n_trajectories": n,
                      **mean_columns("average_length", [x["average_length"] for x in runs], (0, paper.TABLE1_MAX_STEPS)),
                      "runs": len(runs), "rfs_per_action": float(np.mean([np.mean(x["n_rfs"]) for x in runs]))})

@@ -1,22 +1,43 @@
-"""Every table and figure of ``paper_figures/`` and the README's results, from the records.
+"""The writer of every file: the tables and figures of ``paper_figures/`` and the README's results.
 
-``python -m lwprfq figures`` calls :func:`write_all` and :func:`update_readme`.
-This module sits above :mod:`lwprfq.report` (the paper's tables and plots)
-and :mod:`lwprfq.comparison` (the baselines beside them) and gathers both.
+``python -m lwprfq figures`` calls :func:`write_all` and :func:`update_readme`;
+this module gathers the other report modules of :mod:`lwprfq.reporting`.
 """
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
+from ..experiments.records import load_records
+from . import baselines, relevance
+from .beyond import acrobot_rows, mountain_car_versions_rows
 from .claims import ledger
-from .comparison import readme_lines, write_comparisons
-from .experiments.records import load_records
-from .gym_report import acrobot_rows, mountain_car_versions_rows
-from .report import (FIGURES, csv_text, heuristic_rows, markdown, mountain_car_rows, plot_heuristic, plot_mountain_car,
-                     table1_rows, table2_rows, use_style)
-from .sweeps import (best_d, bellman_rows, convergence_rows, plot_bellman, plot_convergence, plot_table1_by_d,
-                     table1_by_d, table2_sensitivity_rows)
+from .common import csv_text, markdown, use_style
+from .paper import (
+    FIGURES,
+    heuristic_rows,
+    mountain_car_rows,
+    plot_heuristic,
+    plot_mountain_car,
+    table1_rows,
+    table2_rows,
+)
+from .sensitivity import (
+    bellman_rows,
+    best_d,
+    convergence_rows,
+    plot_bellman,
+    plot_convergence,
+    plot_table1_by_d,
+    table1_by_d,
+    table2_sensitivity_rows,
+)
+
+
+def cached_loader(results_dir):
+    """``load(experiment)``: the experiment's records in ``results_dir``, each experiment read once."""
+    return functools.lru_cache(maxsize=None)(lambda name: load_records(name, results_dir))
 
 
 def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
@@ -52,7 +73,8 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
     t2 = load_records("table2", results_dir)
     if t2:
         save_table("table2", table2_rows(t2))
-    heur_mc = load_records("d_heuristic_mountain_car", results_dir) + load_records("d_heuristic_mountain_car_learning", results_dir)
+    heur_mc = (load_records("d_heuristic_mountain_car", results_dir)
+               + load_records("d_heuristic_mountain_car_learning", results_dir))
     heur_pend = load_records("d_heuristic_pendulum", results_dir)
     if heur_mc and heur_pend:
         sizes = {r["setting"]["n_trajectories"] for r in heur_mc}
@@ -63,7 +85,9 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
         plot_heuristic(mc_rows, pend_rows, axes)
         save_figure(fig, "d_heuristic")
-    write_comparisons(results_dir, save_table, save_figure)
+    load = cached_loader(results_dir)
+    baselines.write_comparisons(load, save_table, save_figure)
+    relevance.write_relevance(load, save_table, save_figure)
     claims = ledger(results_dir)
     if claims:
         save_table("claims", claims)
@@ -98,7 +122,7 @@ def readme_block(results_dir=None) -> str:
     claims = ledger(results_dir)
     if claims:
         parts += ["**The claims ledger** (`paper_figures/claims.md`): each claim of the paper, our number with its "
-                  "95 % interval, and a verdict by the rule its condition states (`lwprfq.claims`):", "",
+                  "95 % interval, and a verdict by the rule its condition states (`lwprfq.reporting.claims`):", "",
                   markdown(claims, ["claim", "section", "paper", "ours (95 % interval)", "verdict", "condition"]), ""]
     t1 = load_records("table1", results_dir)
     if t1:
@@ -108,9 +132,10 @@ def readme_block(results_dir=None) -> str:
     t2 = load_records("table2", results_dir)
     if t2:
         parts += ["**Table II** (pendulum with k noise problems; average balance time of 3000):", "",
-                  markdown(table2_rows(t2), ["n_noise", "average_length", "average_length_sd", "average_length_95ci", "runs", "paper",
-                                             "rfs_per_action"], digits=4), ""]
-    parts += readme_lines(results_dir)
+                  markdown(table2_rows(t2), ["n_noise", "average_length", "average_length_sd", "average_length_95ci",
+                                             "runs", "paper", "rfs_per_action"], digits=4), ""]
+    load = cached_loader(results_dir)
+    parts += baselines.readme_lines(load) + relevance.readme_lines(load)
     parts += _sensitivity_lines(results_dir) + _beyond_lines(results_dir)
     figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in FIGURES.items()
             if load_records(FIGURES[name][0], results_dir)]

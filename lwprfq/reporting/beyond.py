@@ -1,27 +1,18 @@
-"""Tables of the problems beyond the paper (notebook 06), from their records."""
+"""Tables of the problems beyond the paper (notebook 06): gymnasium's Acrobot and two mountain cars."""
 
 from __future__ import annotations
 
-from collections import defaultdict
-
 import numpy as np
 
-from .comparison import METHOD_NAMES
-from .report import mean_columns
-
-
-def _groups(records, *keys):
-    groups = defaultdict(list)
-    for r in records:
-        groups[tuple(r["setting"][k] for k in keys)].append(r)
-    return groups
+from .baselines import METHOD_NAMES
+from .common import group_by, mean_columns
 
 
 def acrobot_rows(records) -> list[dict]:
     """Per method and size: return and success (t intervals over runs), goals in the data, V's range, seconds."""
     rows = []
     order = list(METHOD_NAMES)
-    for (method, size), runs in sorted(_groups(records, "method", "n_trajectories").items(),
+    for (method, size), runs in sorted(group_by(records, ("method", "n_trajectories")).items(),
                                        key=lambda kv: (order.index(kv[0][0]), kv[0][1])):
         res = [r["result"] for r in runs]
         rows.append({"method": method, "n_trajectories": size, "runs": len(runs),
@@ -37,7 +28,7 @@ def acrobot_rows(records) -> list[dict]:
 def mountain_car_versions_rows(records) -> list[dict]:
     """Per version of the mountain car: goals in the random data, and what the learnt policy does."""
     rows = []
-    for (version,), runs in sorted(_groups(records, "version").items()):
+    for (version,), runs in sorted(group_by(records, ("version",)).items()):
         res = [r["result"] for r in runs]
         rows.append({"version": version, "runs": len(runs), "time_limit": res[0]["time_limit"],
                      "transitions": int(np.mean([x["n_transitions"] for x in res])),

@@ -1,4 +1,11 @@
-"""Fitted-Q with a constant metric: the structure is learnt once, then replayed.
+"""Refitting constant-metric LWPR models to new targets: the structure is learnt once, then replayed.
+
+The interface Fitted-Q uses (``lwprfq.fitted_q``): :func:`applies` tells
+whether a model can be replayed, :class:`ConstantDPlan` records a model's
+structure on a set of inputs and fits fresh models to new targets on them,
+:class:`PredictionCache` predicts at fixed inputs from cached activations.
+Everything else here is private to the ``lwpr`` package, whose kernels it
+drives.
 
 With ``update_D`` off and the samples presented in the same order, LWPR
 creates, prunes and activates the same receptive fields at every Fitted-Q
@@ -8,7 +15,7 @@ local regressions do.  :class:`ConstantDPlan` therefore records once, in a
 pass over the inputs, when each field is born (and from which template),
 when it is pruned, and which samples update it with which activation.  Each
 iteration then replays the regressions field by field, four fields at a
-time in the vector lanes of :mod:`lwprfq.lwpr._lanes`: each field's state
+time in the package's vector lanes (``_lanes``): each field's state
 stays in cache while it runs through its own samples, instead of thousands
 of fields being visited for every sample.  The running means of x in each
 field do not depend on the targets either: they are computed once per plan
@@ -25,13 +32,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lwpr import LWPR
-from .lwpr.model import is_plain
 # these kernels inline helpers of _kernels, and numba's disk cache checks only
 # this file: after changing _kernels, clear the caches (README, LWPR in a few lines)
-from .lwpr import _kernels as K
-from .lwpr import _lanes as V
-from .lwpr import _layout as L
+from . import _kernels as K
+from . import _lanes as V
+from . import _layout as L
+from .model import LWPR, is_plain
 
 
 class ConstantDPlan:
@@ -44,7 +50,7 @@ class ConstantDPlan:
         unit normalisation.
     X : array (n, n_in)
         The inputs, in the order they will be presented.
-    init_D_rows : array (n, n_in), optional
+    init_D_rows : array (n, n_in), default=None
         Per-row initial diagonal metrics (see :meth:`LWPR.partial_fit`).
     """
 
@@ -104,7 +110,8 @@ class PredictionCache:
         metrics[plan.final_slot[alive]] = plan.field_D[alive]
         trusted[plan.final_slot[alive]] = plan.trusted[alive]
         self.Z = Z
-        self.start, self.slot, self.w = _activations(K.dims(Z.shape[1]), Z, centres, metrics, trusted, plan.init[L.INIT_D], plan.par, cutoff)
+        self.start, self.slot, self.w = _activations(K.dims(Z.shape[1]), Z, centres, metrics, trusted,
+                                                     plan.init[L.INIT_D], plan.par, cutoff)
 
     def predict(self, model: LWPR) -> np.ndarray:
         store = model.stores_[0]
@@ -252,9 +259,9 @@ def _lane_scratch(n_fields: int, n_in: int) -> tuple:
 
 
 @K.jit_no_refcount
-def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, upd_xmz, upd_swl, upd_inv, mean_x, var_x,
-            child_start, children, snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par, init, row_D, lanes,
-            buf, ready, started):
+def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, upd_xmz, upd_swl, upd_inv,
+            mean_x, var_x, child_start, children, snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par,
+            init, row_D, lanes, buf, ready, started):
     """Every field's regressions, in the LANES lanes of :mod:`lwprfq.lwpr._lanes`.
 
     A field's updates run in sample order, one per step of its lane.

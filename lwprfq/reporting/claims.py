@@ -14,12 +14,12 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats as sps
 
-from .comparison import _pooled, relevance_rows
-from .experiments.paper import TABLE1_MAX_STEPS
-from .experiments.records import load_records
-from .report import PAPER_TABLE1, heuristic_rows, mountain_car_rows, table1_rows, table2_rows
-from .stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
-from .sweeps import best_d, convergence_rows, table1_by_d
+from ..experiments.paper import TABLE1_MAX_STEPS
+from ..experiments.records import load_records
+from ..stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
+from .paper import PAPER_TABLE1, heuristic_rows, mountain_car_rows, table1_rows, table2_rows
+from .relevance import pooled, relevance_rows
+from .sensitivity import best_d, convergence_rows, table1_by_d
 
 VERDICTS = ("holds", "holds in part", "does not hold", "not comparable")
 ALPHA = 0.05  #: the level of every test behind a verdict
@@ -39,7 +39,7 @@ def _share(k: int, n: int) -> str:
 
 
 def _by_count(agree: int, total: int) -> str:
-    """holds when every comparison agrees, does not hold when none does, holds in part otherwise."""
+    """Holds when every comparison agrees, does not hold when none does, holds in part otherwise."""
     return "holds" if agree == total else "does not hold" if agree == 0 else "holds in part"
 
 
@@ -83,7 +83,8 @@ def online_claim(records) -> dict:
     cond = (f"consistent with the paper's counts at every size: {'yes' if consistent else 'no'}; best variant at "
             f"{largest} trajectories: {'yes' if best else 'no'} ({top['successes']} against {best_other})")
     return _row("the online version performs well on the pendulum", "V.B, VI",
-                f"{PAPER_TABLE1['online'][largest]}/10 at {largest}, the best variant", _share(top["successes"], top["runs"]),
+                f"{PAPER_TABLE1['online'][largest]}/10 at {largest}, the best variant",
+                _share(top["successes"], top["runs"]),
                 _by_count(consistent + best, 2), cond, NB[1])
 
 
@@ -91,9 +92,12 @@ def learning_converges_claim(records, curves=()) -> dict:
     """'Learning D converges really fast, then diverges': Table I's first successes and, with notebook
     05's 200-iteration curves, how many runs lose the policy they reached (holds if most do)."""
     if any(r["setting"]["variant"] == "learning_D" for r in curves):
-        row = next(r for r in convergence_rows(curves) if r["variant"] == "learning_D")
+        sizes = sorted({r["setting"]["n_trajectories"] for r in curves})
+        # the runs of every training-set size, pooled: one row per variant
+        pooled_runs = convergence_rows([{**r, "setting": {**r["setting"], "n_trajectories": 0}} for r in curves])
+        row = next(r for r in pooled_runs if r["variant"] == "learning_D")
         others = "; ".join(f"{r['variant'].replace('_', ' ')} {r['lost_it_by_the_end']} of {r['reached_goal']}"
-                           for r in convergence_rows(curves) if r["variant"] != "learning_D")
+                           for r in pooled_runs if r["variant"] != "learning_D")
         fast = row["reached_goal"] > 0 and row["median_first_iteration"] <= 10
         diverges = fast and row["lost_it_by_the_end"] > row["reached_goal"] / 2
         return _row("learning D converges fast (a very good policy within ten iterations), then diverges", "V.B",
@@ -101,12 +105,15 @@ def learning_converges_claim(records, curves=()) -> dict:
                     f"first success at iteration {number_text(row['median_first_iteration'])} (median), lost by "
                     f"iteration 200 in {row['lost_it_by_the_end']} of {row['reached_goal']} runs {row['lost_95ci']}",
                     "holds" if diverges else "holds in part" if fast else "does not hold",
-                    f"{row['n_trajectories']} trajectories, 200 iterations without stopping; 'diverges' read as "
-                    f"most runs losing the policy they reached; the others lose it too: {others}", NB[5] + ", section 2")
+                    f"{', '.join(map(str, sizes))} trajectories pooled, 200 iterations without stopping; "
+                    "'diverges' read as "
+                    f"most runs losing the policy they reached; the others lose it too: {others}",
+                    NB[5] + ", section 2")
     table = [r for r in table1_rows(records) if r["variant"] == "learning_D"]
     if not table:
         return None
-    runs = [x["result"]["iterations"] for x in records if x["setting"]["variant"] == "learning_D" and x["result"]["success"]]
+    runs = [x["result"]["iterations"] for x in records
+            if x["setting"]["variant"] == "learning_D" and x["result"]["success"]]
     median = float(np.median(runs)) if runs else float("nan")
     fast = bool(runs) and median <= 10
     won = sum(r["successes"] for r in table)
@@ -121,9 +128,10 @@ def learning_converges_claim(records, curves=()) -> dict:
 def figure1_claim(records, d: float = 25.0) -> dict:
     """'Only 40 to 60 steps': E[n] of constant D (figure 1's d = 25) at 50 trajectories and more."""
     rows = [r for r in mountain_car_rows(records, "d") if r["d"] == d and r["n_trajectories"] >= 50]
-    inside = [r for r in rows if _overlaps(mean_interval([x["result"]["E[n]"] for x in records
-                                                          if x["setting"] == {"d": d, "n_trajectories": r["n_trajectories"]}],
-                                                         bounds=(0, np.inf)), (40, 60))]
+    def lengths(size):
+        return [x["result"]["E[n]"] for x in records if x["setting"] == {"d": d, "n_trajectories": size}]
+
+    inside = [r for r in rows if _overlaps(mean_interval(lengths(r["n_trajectories"]), bounds=(0, np.inf)), (40, 60))]
     ours = "; ".join(f"{r['n_trajectories']}: {number_text(r['E[n]'])} {r['E[n]_95ci']}" for r in rows)
     return _row("E[n] of only 40 to 60 steps (constant D)", "V.C.1, Fig. 1", "40 to 60", ours,
                 _by_count(len(inside), len(rows)),
@@ -195,8 +203,9 @@ def relevance_claim(records) -> dict:
     per_k = []
     for r in rows:
         runs = [x for x in records if x["setting"]["n_noise"] == r["n_noise"]]
-        shares = [_pooled([x], "directions")[2][:2].sum() for x in runs]
-        per_k.append((r["n_noise"], float(np.mean(shares)), mean_interval(shares, bounds=(0, 1)), 2 / (2 + r["n_noise"])))
+        shares = [pooled([x], "directions")[2][:2].sum() for x in runs]
+        per_k.append((r["n_noise"], float(np.mean(shares)), mean_interval(shares, bounds=(0, 1)),
+                      2 / (2 + r["n_noise"])))
     mostly = [k for k, m, ci, _ in per_k if ci[0] >= 0.9]
     above = [k for k, m, ci, u in per_k if ci[0] > u]
     ours = "; ".join(f"k = {k}: {number_text(m)} {interval_text(*ci)}" for k, m, ci, _ in per_k)
@@ -254,7 +263,8 @@ def heuristic_claim(pendulum, mountain_car, grid) -> dict:
     mc = [r for r in heuristic_rows(mountain_car, grid, sizes) if not r["method"].startswith("grid")]
     mc_best = max(mc, key=lambda r: r["success"])
     return _row("initialise D from the distance between successive states", "VI", "not measured",
-                f"pendulum: best {best['method']} {_share(best['successes'], best['runs'])} (best {best_grid['method']}: "
+                f"pendulum: best {best['method']} {_share(best['successes'], best['runs'])} "
+                f"(best {best_grid['method']}: "
                 f"{_share(best_grid['successes'], best_grid['runs'])}); mountain car: best "
                 f"{mc_best['method']} at {mc_best['n_trajectories']} trajectories, success "
                 f"{number_text(mc_best['success'])} {mc_best['success_95ci']}", "not comparable",
@@ -264,11 +274,13 @@ def heuristic_claim(pendulum, mountain_car, grid) -> dict:
 def ledger(results_dir=None) -> list[dict]:
     """Every row whose records are present, in the paper's order."""
     load = lambda name: load_records(name, results_dir)  # noqa: E731
-    t1, mc_c, mc_l, t2 = load("table1"), load("mountain_car_constant_D"), load("mountain_car_learning_D"), load("table2")
+    t1, t2 = load("table1"), load("table2")
+    mc_c, mc_l = load("mountain_car_constant_D"), load("mountain_car_learning_D")
     rows = []
     if t1:
         sweep = [r for r in load("sensitivity_table1_d") if "penalty" not in r["setting"]]
-        rows += table1_claims(t1, sweep) + [online_claim(t1), learning_converges_claim(t1, load("sensitivity_convergence"))]
+        rows += table1_claims(t1, sweep)
+        rows += [online_claim(t1), learning_converges_claim(t1, load("sensitivity_convergence"))]
     if mc_c:
         rows += [figure1_claim(mc_c), residual_claim(mc_c, readings=load("sensitivity_bellman"))]
     if mc_c and mc_l:

@@ -1,0 +1,112 @@
+"""What every report shares: grouping records, Markdown and CSV tables, summary columns, the plot style.
+
+Nothing in :mod:`lwprfq.reporting` computes an experiment: everything reads
+the records under the results folder (see :mod:`lwprfq.experiments.runner`),
+so regenerating ``paper_figures/`` takes seconds.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import numpy as np
+
+from ..stats import fisher_p, interval_text, mean_interval, number_text, proportion_interval
+
+STYLE = {
+    "figure.figsize": (6.0, 4.0),
+    "figure.dpi": 110,
+    "savefig.dpi": 150,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "font.size": 10,
+    "legend.frameon": False,
+    "lines.marker": "o",
+    "lines.markersize": 4,
+}
+
+
+def use_style() -> None:
+    """Switch matplotlib to the project's one style (notebooks call this first).
+
+    It updates the global parameters rather than using ``rc_context``, whose
+    exit also restores the backend and stops Jupyter showing later figures.
+    """
+    import matplotlib
+
+    matplotlib.rcParams.update(STYLE)
+
+
+def group_by(records, key) -> dict:
+    """The records grouped by ``key``, each group in the order its first record appears.
+
+    ``key`` is the name of a setting (the groups are keyed by its value), a
+    tuple of names (keyed by the tuple of their values) or a function of a
+    record.
+    """
+    if callable(key):
+        of = key
+    elif isinstance(key, str):
+        of = lambda r: r["setting"][key]  # noqa: E731
+    else:
+        of = lambda r: tuple(r["setting"][k] for k in key)  # noqa: E731
+    groups = {}
+    for record in records:
+        groups.setdefault(of(record), []).append(record)
+    return groups
+
+
+def success_columns(successes: int, runs: int, paper: int | None, paper_runs: int = 10) -> dict:
+    """The exact 95 % interval of the success probability and, beside a paper's count, Fisher's p."""
+    out = {"success_95ci": interval_text(*proportion_interval(successes, runs))}
+    if paper is not None:
+        out["fisher_p"] = fisher_p(successes, runs, paper, paper_runs)
+    return out
+
+
+def mean_columns(name: str, values, bounds=None) -> dict:
+    """Mean and standard deviation of ``values`` over runs; with ``bounds``, the t interval too.
+
+    The columns are ``name``, ``name_sd`` and ``name_95ci``; ``bounds`` is the
+    range the mean can take (see :func:`lwprfq.stats.mean_interval`).
+    """
+    x = np.asarray(values, dtype=float)
+    ok = x[np.isfinite(x)]
+    out = {name: float(ok.mean()) if ok.size else float("nan"),
+           name + "_sd": float(ok.std()) if ok.size else float("nan")}
+    if bounds is not None:
+        out[name + "_95ci"] = interval_text(*mean_interval(ok, bounds=bounds))
+    return out
+
+
+def markdown(rows: list[dict], columns: list[str] | None = None, digits: int = 3) -> str:
+    """A Markdown table of rows (dicts), numbers rounded to ``digits`` significant figures."""
+    if not rows:
+        return "(no records)"
+    columns = columns or list(dict.fromkeys(k for r in rows for k in r))  # rows may differ in their keys
+
+    def cell(v):
+        if v is None:
+            return "-"
+        if isinstance(v, float):
+            return number_text(v, digits)
+        return str(v)
+
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(cell(r.get(c)) for c in columns) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def csv_text(rows: list[dict]) -> str:
+    """The rows (dicts) as CSV text, a column for every key of any row."""
+    if not rows:
+        return ""
+    buf = io.StringIO()
+    columns = list(dict.fromkeys(k for r in rows for k in r))  # rows may differ, e.g. in their inputs
+    writer = csv.DictWriter(buf, fieldnames=columns, restval="")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()

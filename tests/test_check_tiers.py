@@ -1,0 +1,173 @@
+"""The two check tiers, and what the suite no longer recomputes: notebooks against the committed records.
+
+``test_the_check_tier_recomputes_its_records_bit_for_bit`` is the one test
+that recomputes committed records: the quick tier (``reproduce --check
+--quick``, a few minutes), or every record with ``LWPRFQ_FULL_CHECK=1``
+(about 36 minutes on 2 workers), as ``.ci/run`` documents.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+from nbclient.exceptions import CellExecutionError
+
+from lwprfq.__main__ import CHECKOUT, main
+from lwprfq.experiments import EXPERIMENTS, audit, experiment_groups, left_out, runner
+from lwprfq.experiments.records import DEFAULT_RESULTS
+
+FULL = os.environ.get("LWPRFQ_FULL_CHECK") == "1"
+
+
+def test_the_check_tier_recomputes_its_records_bit_for_bit():
+    tier = [] if FULL else ["--quick"]
+    env = dict(os.environ, LWPRFQ_QUIET="1")
+    env.pop("LWPRFQ_REQUIRE_RECORDS", None)
+    proc = subprocess.run([sys.executable, "-m", "lwprfq", "reproduce", "--check", *tier, "--results",
+                           str(DEFAULT_RESULTS)], capture_output=True, text=True, env=env, cwd=CHECKOUT)
+    print(proc.stdout, proc.stderr)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    lines = dict(line.split(": ", 1) for line in proc.stdout.splitlines() if " identical, " in line)
+    folders = {g.experiment for g in experiment_groups(list(EXPERIMENTS))}
+    assert set(lines) == folders and all(not text.startswith("0 identical") for text in lines.values())
+    assert "every record identical" in proc.stdout
+
+
+def test_the_quick_selection_covers_every_kind_of_run_at_its_cheapest():
+    groups = experiment_groups(list(EXPERIMENTS))
+    chosen = audit.quick_selection(groups, DEFAULT_RESULTS)
+    assert chosen == audit.quick_selection(groups, DEFAULT_RESULTS)  # a fixed choice
+    seconds = lambda t: json.loads(runner.record_path(DEFAULT_RESULTS, t).read_text())["meta"]["seconds"]  # noqa: E731
+    for group in groups:
+        present = [t for t in group.tasks() if runner.record_path(DEFAULT_RESULTS, t).exists()]
+        kind = lambda t: (tuple(sorted(dict(t.setting))),  # noqa: E731
+                          tuple(dict(t.setting).get(k) for k in group.kinds))
+        mine = {kind(t): t for t in chosen if t in group.tasks()}
+        # every sweep (its set of setting keys) and every value of the kind keys (method, variant, ...)
+        assert mine and {kind(t) for t in present} == set(mine), group.experiment
+        for t in present:  # nothing of the same kind is cheaper
+            assert seconds(t) >= seconds(mine[kind(t)])
+    assert {dict(t.setting)["n_noise"] for t in chosen if t.experiment == "table2"} == {1, 2, 3, 4}
+
+
+def toy_run(setting, rng):
+    return {"draw": float(rng.standard_normal()), "x": setting["x"]}
+
+
+def toy_groups():
+    return [runner.Group("toy", toy_run, tuple({"method": m, "x": x} for m in ("a", "b") for x in (1, 2)), 2)]
+
+
+def test_the_quick_tier_fails_when_a_committed_result_is_altered(tmp_path):
+    committed = tmp_path / "committed"
+    runner.run_groups(toy_groups(), committed, n_jobs=1, progress=False)
+    chosen = audit.quick_selection(toy_groups(), committed)
+    assert sorted(dict(t.setting)["method"] for t in chosen) == ["a", "b"]
+    ok = audit.check(toy_groups(), committed, n_jobs=1, scratch=tmp_path / "s1", progress=False, quick=True)
+    assert ok.ok and ok.identical == {"toy": 2}
+    path = runner.record_path(committed, chosen[1])
+    record = json.loads(path.read_text())
+    record["result"]["draw"] = -record["result"]["draw"]
+    path.write_text(json.dumps(record))
+    bad = audit.check(toy_groups(), committed, n_jobs=1, scratch=tmp_path / "s2", progress=False, quick=True)
+    assert not bad.ok and bad.differ["toy"][0][0] == path and bad.differ["toy"][0][1].startswith("result.draw")
+
+
+def test_a_check_that_compares_nothing_fails_and_says_so(tmp_path, capsys):
+    report = audit.check(toy_groups(), tmp_path / "empty", n_jobs=1, scratch=tmp_path / "s", progress=False)
+    assert not report.ok and report.compared == 0
+    assert any(line.startswith("nothing compared: no committed record") for line in report.lines())
+    (tmp_path / "empty").mkdir()
+    assert main(["reproduce", "--check", "table1", "--results", str(tmp_path / "empty")]) == 1
+    assert "nothing compared" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["reproduce", "--check", "--sample", "0", "table1"], "--sample 0: give a positive number"),
+    (["reproduce", "--check", "--sample", "-3"], "--sample -3"),
+    (["reproduce", "--n-jobs", "0"], "--n-jobs 0"),
+    (["reproduce", "--quick"], "go with --check"),
+    (["reproduce", "--check", "--quick", "--sample", "2"], "two ways"),
+    (["reproduce", "--check", "--fresh", "--results", "."], "--check only reads"),
+    (["reproduce", "--check", "--results", "/no/such/folder"], "no such folder"),
+    (["figures", "--results", "/no/such/folder"], "no such folder"),
+    (["reproduce", "table3"], "unknown experiment(s) ['table3']"),
+    (["bench", "--seeds", "0"], "--seeds 0"),
+])
+def test_the_command_line_refuses_nonsense_in_one_line(argv, says, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and says in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def digest(*roots) -> dict:
+    return {str(p): hashlib.sha256(p.read_bytes()).hexdigest() for root in roots
+            for p in ([root] if root.is_file() else sorted(root.rglob("*"))) if p.is_file()}
+
+
+def test_a_run_on_another_folder_or_some_experiments_leaves_the_repository_alone(tmp_path, monkeypatch, capsys):
+    scratch = tmp_path / "results"
+    shutil.copytree(DEFAULT_RESULTS / "table1", scratch / "table1")
+    before = digest(CHECKOUT / "README.md", CHECKOUT / "paper_figures", DEFAULT_RESULTS)
+    assert main(["reproduce", "table1", "--results", str(scratch)]) == 0  # finds every record: computes nothing
+    assert (scratch / "paper_figures" / "table1.md").exists() and "updated the results" not in capsys.readouterr().out
+    assert main(["figures", "--results", str(scratch)]) == 0
+    monkeypatch.delenv("LWPRFQ_RESULTS")  # the committed records themselves, one experiment of them
+    assert main(["reproduce", "table1"]) == 0
+    assert "figures not written: this run covered some experiments only" in capsys.readouterr().out
+    assert digest(CHECKOUT / "README.md", CHECKOUT / "paper_figures", DEFAULT_RESULTS) == before
+
+
+def test_missing_optional_parts_are_named_with_their_records_and_install(monkeypatch):
+    import lwprfq.baselines
+    import lwprfq.experiments as experiments
+
+    assert left_out() == []
+    monkeypatch.setattr(lwprfq.baselines, "trees_available", lambda: False)
+    monkeypatch.setattr(experiments, "find_spec", lambda name: None)
+    trees = len(list(DEFAULT_RESULTS.glob("*/*method=trees*/run_*.json")))
+    gym = sum(len(list((DEFAULT_RESULTS / name).glob("*/run_*.json"))) for name in ("acrobot", "mountain_car_versions"))
+    sklearn_line, gym_line = left_out()
+    assert f"the tree-based baselines, {trees} record(s) (" in sklearn_line and "table1_baselines 30" in sklearn_line
+    assert sklearn_line.endswith("pip install scikit-learn")
+    assert gym_line.startswith(f"left out: acrobot, mountain_car_versions, {gym} record(s)")
+    assert gym_line.endswith("pip install gymnasium")
+
+
+def test_missing_records_are_refused_by_name_where_they_must_exist(tmp_path, monkeypatch):
+    group = runner.Group("toy", toy_run, ({"x": 1},), 2)
+    monkeypatch.setenv("LWPRFQ_RESULTS", str(tmp_path))
+    monkeypatch.setenv("LWPRFQ_REQUIRE_RECORDS", "1")
+    with pytest.raises(runner.MissingRecordsError) as err:
+        runner.run_groups([group], n_jobs=1, progress=False)
+    assert "2 record(s) missing" in str(err.value) and "toy/x=1/run_001.json" in str(err.value)
+    assert f"python -m lwprfq reproduce --results {tmp_path}" in str(err.value)
+    assert not list(tmp_path.rglob("*.json"))
+    runner.run_groups([group], tmp_path, n_jobs=1, progress=False)  # a folder given explicitly is computed
+    assert len(runner.run_groups([group], n_jobs=1, progress=False)) == 2  # and then found
+
+
+def test_a_notebook_that_needs_a_missing_record_fails_naming_it(tmp_path, monkeypatch):
+    results = tmp_path / "results"
+    shutil.copytree(DEFAULT_RESULTS / "table1", results / "table1")
+    missing = results / "table1" / "n_trajectories=100_variant=online" / "run_007.json"
+    missing.unlink()
+    monkeypatch.setenv("LWPRFQ_RESULTS", str(results))
+    monkeypatch.setenv("LWPRFQ_REQUIRE_RECORDS", "1")
+    nb = nbformat.read(CHECKOUT / "notebooks" / "01_table1_inverted_pendulum.ipynb", as_version=4)
+    nb.cells = [c for c in nb.cells if c.cell_type == "code"][:1]  # the cell that loads Table I's records
+    client = NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
+    with pytest.raises(CellExecutionError) as err:
+        client.execute()
+    assert "MissingRecordsError" in str(err.value)
+    assert "n_trajectories=100_variant=online/run_007.json" in str(err.value)
+    assert not missing.exists()  # not silently recomputed
