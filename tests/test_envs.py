@@ -175,3 +175,34 @@ def test_bad_actions_and_states_are_rejected():
         env.step_batch(np.zeros((1, 2)), np.array([0.5]), None)
     with pytest.raises(ValueError, match="shape"):
         env.step_batch(np.zeros((1, 3)), np.array([0]), None)
+
+
+@pytest.mark.parametrize("make, names", [
+    (lambda: MountainCar(max_episode_steps=0), "max_episode_steps"),
+    (lambda: InvertedPendulum(max_episode_steps=-5), "max_episode_steps"),
+    (lambda: NoiseProblem(max_episode_steps=2.5), "max_episode_steps"),
+    (lambda: Product(MountainCar(), max_episode_steps="10"), "max_episode_steps"),
+    (lambda: Product(), "at least one problem"),
+    (lambda: Product(MountainCar(), "noise"), "problem 1 is str"),
+    (lambda: pendulum_with_noise(-1), "k must lie in [0, inf]"),
+    (lambda: pendulum_with_noise(1.5), "k must be an integer"),
+    (lambda: MountainCar().sample_starts(-3, np.random.default_rng(0)), "n must lie in [0, inf]"),
+    (lambda: InvertedPendulum().sample_starts(2.0, np.random.default_rng(0)), "n must be an integer"),
+    (lambda: NoiseProblem().sample_starts(None, np.random.default_rng(0)), "n must be an integer"),
+    (lambda: pendulum_with_noise(2).sample_starts(-1, np.random.default_rng(0)), "n must lie in"),
+    (lambda: MountainCar().reset(options={"state": [0.1, 0.0, 0.0]}), 'options["state"] must have 2 entries'),
+    (lambda: InvertedPendulum().reset(options={"state": [np.nan, 0.0]}), 'options["state"] contains NaN'),
+    (lambda: MountainCar().step_batch(np.zeros((2, 3)), np.zeros(2, int), None), "states must have shape (n, 2)"),
+    (lambda: InvertedPendulum().step_batch(np.zeros((1, 2)), np.array([3]), np.random.default_rng(0)),
+     "out of range"),
+])
+def test_every_public_constructor_and_function_refuses_nonsense_by_name(make, names):
+    with pytest.raises(ValueError) as err:
+        make()
+    assert names in str(err.value)
+
+
+def test_an_episode_limit_truncates_after_that_many_steps():
+    env = NoiseProblem(max_episode_steps=3)
+    env.reset(seed=0)
+    assert [env.step(0)[3] for _ in range(3)] == [False, False, True]

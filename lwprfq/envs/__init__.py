@@ -1,5 +1,6 @@
 """The benchmark problems of the paper, with gymnasium-style APIs."""
 
+from .._validation import check_number
 from .base import Environment
 from .mountain_car import MountainCar
 from .pendulum import InvertedPendulum
@@ -7,7 +8,8 @@ from .product import NoiseProblem, Product
 
 
 def pendulum_with_noise(k: int) -> Product:
-    """The inverted pendulum crossed with ``k`` noise problems (Table II)."""
+    """The inverted pendulum crossed with ``k`` noise problems (Table II); ``k`` an integer >= 0."""
+    k = check_number(k, "k", low=0, integer=True)
     return Product(InvertedPendulum(), *[NoiseProblem() for _ in range(k)])
 
 

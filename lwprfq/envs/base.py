@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_generator
+from .._validation import as_float_array, as_generator, check_number
 
 
 class Environment:
@@ -29,6 +29,8 @@ class Environment:
     observation_high: np.ndarray
 
     def __init__(self, max_episode_steps: int | None = None):
+        if max_episode_steps is not None:
+            max_episode_steps = check_number(max_episode_steps, "max_episode_steps", low=1, integer=True)
         self.max_episode_steps = max_episode_steps
         self.np_random: np.random.Generator | None = None
         self.state: np.ndarray | None = None
@@ -63,7 +65,9 @@ class Environment:
         if seed is not None or self.np_random is None:
             self.np_random = as_generator(seed)
         if options and "state" in options:
-            state = np.asarray(options["state"], dtype=np.float64).reshape(self.state_dim)
+            state = as_float_array(options["state"], 'options["state"]', 1)
+            if state.shape != (self.state_dim,):
+                raise ValueError(f'options["state"] must have {self.state_dim} entries, got shape {state.shape}')
         else:
             state = self.sample_starts(1, self.np_random)[0]
         self.state = state.copy()
@@ -96,6 +100,11 @@ class Environment:
             bad = a[(a < 0) | (a >= self.n_actions)][0]
             raise ValueError(f"action index {bad} out of range [0, {self.n_actions})")
         return a
+
+    @staticmethod
+    def check_count(n) -> int:
+        """A number of states to draw: an integer >= 0 (``ValueError`` naming ``n`` otherwise)."""
+        return check_number(n, "n", low=0, integer=True)
 
     def check_states(self, states) -> np.ndarray:
         s = np.asarray(states, dtype=np.float64)

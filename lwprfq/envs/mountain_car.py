@@ -67,6 +67,7 @@ class MountainCar(Environment):
     observation_high = np.array([MAX_POSITION, MAX_SPEED])
 
     def sample_starts(self, n, rng):
+        n = self.check_count(n)
         p = rng.uniform(self.MIN_POSITION, self.MAX_POSITION, n)
         s = rng.uniform(-self.MAX_SPEED, self.MAX_SPEED, n)
         return np.column_stack([p, s])

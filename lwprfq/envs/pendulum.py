@@ -72,6 +72,7 @@ class InvertedPendulum(Environment):
     observation_high = np.array([np.pi / 2, np.inf])
 
     def sample_starts(self, n, rng):
+        n = self.check_count(n)
         return rng.uniform(-self.START_RANGE, self.START_RANGE, (n, 2))
 
     def angular_acceleration(self, theta, theta_dot, u):

@@ -39,6 +39,7 @@ class NoiseProblem(Environment):
     observation_high = np.array([HIGH])
 
     def sample_starts(self, n, rng):
+        n = self.check_count(n)
         return rng.uniform(self.LOW, self.HIGH, (n, 1))
 
     def step_batch(self, states, actions, rng):
@@ -90,6 +91,10 @@ class Product(Environment):
     def __init__(self, *problems: Environment, max_episode_steps=None):
         if not problems:
             raise ValueError("Product needs at least one problem")
+        for i, problem in enumerate(problems):
+            if not isinstance(problem, Environment):
+                raise ValueError(f"Product's problems must be environments; problem {i} is "
+                                 f"{type(problem).__name__} {problem!r}")
         super().__init__(max_episode_steps)
         self.problems = tuple(problems)
         self.state_dim = sum(p.state_dim for p in problems)
@@ -102,6 +107,7 @@ class Product(Environment):
         self.action_values = np.array([[p.action_values[i] for p, i in zip(problems, row)] for row in combos])
 
     def sample_starts(self, n, rng):
+        n = self.check_count(n)
         return np.concatenate([p.sample_starts(n, rng) for p in self.problems], axis=1)
 
     def step_batch(self, states, actions, rng):
