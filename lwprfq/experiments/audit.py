@@ -131,26 +131,30 @@ def quick_selection(groups, committed=None) -> list:
     """
     committed = Path(committed) if committed is not None else default_results_dir()
     chosen = {}
+    for group, task, path in _present(groups, committed):
+        setting = dict(task.setting)
+        values = tuple((k, setting[k]) for k in group.kinds if k in setting)
+        kind = (task.experiment, tuple(sorted(setting)), values)
+        seconds = read_record(path)["meta"].get("seconds", float("inf"))
+        if kind not in chosen or seconds < chosen[kind][0]:
+            chosen[kind] = (seconds, task)
+    return [task for _, task in chosen.values()]
+
+
+def _present(groups, folder):
+    """``(group, task, record path)`` for every task of ``groups`` whose record exists in ``folder``, in order."""
     for group in groups:
         for task in group.tasks():
-            path = record_path(committed, task)
-            if not path.exists():
-                continue
-            setting = dict(task.setting)
-            values = tuple((k, setting[k]) for k in group.kinds if k in setting)
-            kind = (task.experiment, tuple(sorted(setting)), values)
-            seconds = read_record(path)["meta"].get("seconds", float("inf"))
-            if kind not in chosen or seconds < chosen[kind][0]:
-                chosen[kind] = (seconds, task)
-    return [task for _, task in chosen.values()]
+            path = record_path(folder, task)
+            if path.exists():
+                yield group, task, path
 
 
 def _present_tasks(groups, folder) -> dict:
     """Per experiment, its tasks whose record exists in ``folder``, in order."""
-    out = {}
-    for group in groups:
-        tasks = out.setdefault(group.experiment, [])
-        tasks += [t for t in group.tasks() if record_path(folder, t).exists()]
+    out = {group.experiment: [] for group in groups}
+    for group, task, _ in _present(groups, folder):
+        out[group.experiment].append(task)
     return out
 
 
@@ -177,15 +181,11 @@ def stale_records(groups, results_dir=None) -> dict:
     """Per experiment, the records in ``results_dir`` made under other protocol constants than ``groups``'."""
     results_dir = Path(results_dir) if results_dir is not None else default_results_dir()
     out = {}
-    for group in groups:
-        for task in group.tasks():
-            path = record_path(results_dir, task)
-            if not path.exists():
-                continue
-            try:
-                record = read_record(path)
-            except RecordError:
-                continue  # damaged, not stale: figures and reproduce say so themselves
-            if is_stale(record, group.fingerprint):
-                out.setdefault(group.experiment, []).append(path)
+    for group, _, path in _present(groups, results_dir):
+        try:
+            record = read_record(path)
+        except RecordError:
+            continue  # damaged, not stale: figures and reproduce say so themselves
+        if is_stale(record, group.fingerprint):
+            out.setdefault(group.experiment, []).append(path)
     return out

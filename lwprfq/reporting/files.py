@@ -10,29 +10,10 @@ import functools
 from pathlib import Path
 
 from ..experiments.records import load_records
-from . import baselines, relevance
+from . import baselines, paper, relevance, sensitivity
 from .beyond import acrobot_rows, mountain_car_versions_rows
 from .claims import ledger
 from .common import csv_text, markdown, use_style
-from .paper import (
-    FIGURES,
-    heuristic_rows,
-    mountain_car_rows,
-    plot_heuristic,
-    plot_mountain_car,
-    table1_rows,
-    table2_rows,
-)
-from .sensitivity import (
-    bellman_rows,
-    best_d,
-    convergence_rows,
-    plot_bellman,
-    plot_convergence,
-    plot_table1_by_d,
-    table1_by_d,
-    table2_sensitivity_rows,
-)
 
 
 def cached_loader(results_dir):
@@ -69,21 +50,21 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
 
     t1 = load_records("table1", results_dir)
     if t1:
-        save_table("table1", table1_rows(t1))
+        save_table("table1", paper.table1_rows(t1))
     t2 = load_records("table2", results_dir)
     if t2:
-        save_table("table2", table2_rows(t2))
+        save_table("table2", paper.table2_rows(t2))
     heur_mc = (load_records("d_heuristic_mountain_car", results_dir)
                + load_records("d_heuristic_mountain_car_learning", results_dir))
     heur_pend = load_records("d_heuristic_pendulum", results_dir)
     if heur_mc and heur_pend:
         sizes = {r["setting"]["n_trajectories"] for r in heur_mc}
-        mc_rows = heuristic_rows(heur_mc, load_records("mountain_car_constant_D", results_dir), sizes)
-        pend_rows = heuristic_rows(heur_pend)
+        mc_rows = paper.heuristic_rows(heur_mc, load_records("mountain_car_constant_D", results_dir), sizes)
+        pend_rows = paper.heuristic_rows(heur_pend)
         save_table("d_heuristic_mountain_car", mc_rows)
         save_table("d_heuristic_pendulum", pend_rows)
         fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
-        plot_heuristic(mc_rows, pend_rows, axes)
+        paper.plot_heuristic(mc_rows, pend_rows, axes)
         save_figure(fig, "d_heuristic")
     load = cached_loader(results_dir)
     baselines.write_comparisons(load, save_table, save_figure)
@@ -97,15 +78,15 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         save_table("acrobot", acrobot_rows(acro))
     if versions:
         save_table("mountain_car_versions", mountain_car_versions_rows(versions))
-    for name, (experiment, parameter, criterion, title) in FIGURES.items():
+    for name, (experiment, parameter, criterion, title) in paper.FIGURES.items():
         records = load_records(experiment, results_dir)
         if not records:
             continue
-        rows = mountain_car_rows(records, parameter)
+        rows = paper.mountain_car_rows(records, parameter)
         if criterion == "E[n]":
             save_table(experiment, rows)
         fig, ax = plt.subplots()
-        plot_mountain_car(rows, parameter, criterion, ax, title)
+        paper.plot_mountain_car(rows, parameter, criterion, ax, title)
         save_figure(fig, name)
     return written
 
@@ -127,18 +108,19 @@ def readme_block(results_dir=None) -> str:
     t1 = load_records("table1", results_dir)
     if t1:
         parts += ["**Table I** (inverted pendulum; successful runs of ten; `paper` is the paper's number):", "",
-                  markdown(table1_rows(t1), ["variant", "n_trajectories", "successes", "runs", "success_95ci", "paper",
-                                             "fisher_p", "median_iterations_to_success"]), ""]
+                  markdown(paper.table1_rows(t1), ["variant", "n_trajectories", "successes", "runs", "success_95ci",
+                                                   "paper", "fisher_p", "median_iterations_to_success"]), ""]
     t2 = load_records("table2", results_dir)
     if t2:
         parts += ["**Table II** (pendulum with k noise problems; average balance time of 3000):", "",
-                  markdown(table2_rows(t2), ["n_noise", "average_length", "average_length_sd", "average_length_95ci",
-                                             "runs", "paper", "rfs_per_action"], digits=4), ""]
+                  markdown(paper.table2_rows(t2), ["n_noise", "average_length", "average_length_sd",
+                                                   "average_length_95ci", "runs", "paper", "rfs_per_action"], digits=4),
+                  ""]
     load = cached_loader(results_dir)
     parts += baselines.readme_lines(load) + relevance.readme_lines(load)
     parts += _sensitivity_lines(results_dir) + _beyond_lines(results_dir)
-    figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in FIGURES.items()
-            if load_records(FIGURES[name][0], results_dir)]
+    figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in paper.FIGURES.items()
+            if load_records(paper.FIGURES[name][0], results_dir)]
     if load_records("d_heuristic_pendulum", results_dir):
         figs.append("![D-initialisation heuristic](paper_figures/d_heuristic.png)")
     if figs:
@@ -170,18 +152,19 @@ def _sensitivity_lines(results_dir) -> list[str]:
     if sweep and t1:
         parts += ["**Table I against d** (`notebooks/05_sensitivity.ipynb`; successes of 30 over the three sizes; "
                   "`d_as_paper`: the d at which no size differs from the paper's count, Fisher exact test):", "",
-                  markdown(best_d(table1_by_d(sweep, t1))), ""]
+                  markdown(sensitivity.best_d(sensitivity.table1_by_d(sweep, t1))), ""]
     curves = load("sensitivity_convergence")
     if curves:
         parts += ["**200 iterations without stopping** (Table I's data; runs that reach 3000 steps, and those that "
                   "lose it by the 200th iteration, with its exact interval):", "",
-                  markdown(convergence_rows(curves), ["variant", "n_trajectories", "runs", "reached_goal",
+                  markdown(sensitivity.convergence_rows(curves), ["variant", "n_trajectories", "runs", "reached_goal",
                                                       "median_first_iteration", "lost_it_by_the_end", "lost_95ci"]), ""]
     t2s, t2 = load("sensitivity_table2"), load("table2")
     if t2s and t2:
         parts += ["**Table II against d and the data** (4 runs each):", "",
-                  markdown(table2_sensitivity_rows(t2s, t2), ["n_noise", "d", "n_trajectories", "average_length",
-                                                             "average_length_95ci", "rfs_per_action"], digits=4), ""]
+                  markdown(sensitivity.table2_sensitivity_rows(t2s, t2),
+                           ["n_noise", "d", "n_trajectories", "average_length", "average_length_95ci",
+                            "rfs_per_action"], digits=4), ""]
     return parts
 
 
@@ -209,13 +192,13 @@ def _write_sensitivity(results_dir, save_table, save_figure) -> None:
     load = lambda name: load_records(name, results_dir)  # noqa: E731
     t1, sweep = load("table1"), load("sensitivity_table1_d")
     if t1 and sweep:
-        rows = table1_by_d([r for r in sweep if "penalty" not in r["setting"]], t1)
+        rows = sensitivity.table1_by_d([r for r in sweep if "penalty" not in r["setting"]], t1)
         save_table("sensitivity_table1_d", rows)
         fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharey=True)
-        plot_table1_by_d(rows, axes)
+        sensitivity.plot_table1_by_d(rows, axes)
         save_figure(fig, "sensitivity_table1_d")
-    for name, rows_of, plot in (("sensitivity_convergence", convergence_rows, plot_convergence),
-                                ("sensitivity_bellman", bellman_rows, plot_bellman)):
+    for name, rows_of, plot in (("sensitivity_convergence", sensitivity.convergence_rows, sensitivity.plot_convergence),
+                                ("sensitivity_bellman", sensitivity.bellman_rows, sensitivity.plot_bellman)):
         records = load(name)
         if records:
             save_table(name, rows_of(records))
@@ -224,4 +207,4 @@ def _write_sensitivity(results_dir, save_table, save_figure) -> None:
             save_figure(fig, name)
     t2s, t2 = load("sensitivity_table2"), load("table2")
     if t2s and t2:
-        save_table("sensitivity_table2", table2_sensitivity_rows(t2s, t2))
+        save_table("sensitivity_table2", sensitivity.table2_sensitivity_rows(t2s, t2))
