@@ -460,6 +460,40 @@ class LWPR:
 
     __hash__ = None
 
+    @classmethod
+    def load(cls, path) -> "LWPR":
+        """A model written by the LWPR C library (``lwpr_write_binary`` or ``lwpr_write_xml``), told apart by content.
+
+        Every parameter, the model's statistics (``n_data_``, and the C
+        library's ``mean_x_``, ``var_x_`` and ``name_``) and every field of
+        every output, pruned counts included, come back, so that the model
+        predicts as the C library does on the same file and learning goes on
+        (see :mod:`lwprfq.lwpr.cformat`).  A file that is not such a model,
+        or a damaged one, raises :class:`~lwprfq.lwpr.cformat.LWPRFileError`
+        (a ``ValueError``) naming the file and what is wrong; a missing one
+        ``FileNotFoundError``.
+        """
+        from .cformat import load
+
+        return load(path)
+
+    def save(self, path, format: str | None = None) -> None:
+        """Write the model in a format of the LWPR C library, which that library reads.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file, written atomically.
+        format : {"binary", "xml"} or None, default=None
+            None means XML when the suffix is ``.xml``, else binary
+            (``lwpr_write_binary``'s layout).  Unlike the C library's XML,
+            ours writes every digit: a model read back from it is the one
+            saved, bit for bit.
+        """
+        from .cformat import save
+
+        save(self, path, format)
+
     def __getstate__(self):
         state = dict(self.__dict__)
         state.pop("_checked", None)
