@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lwprfq import LWPR
 from lwprfq.lwpr.cformat import LWPRFileError
@@ -173,3 +175,75 @@ def test_save_refuses_an_unknown_format_and_an_unfitted_model(tmp_path):
 
     with pytest.raises(NotFittedError):
         LWPR(2).save(tmp_path / "m.bin")
+
+
+def close(ours, theirs, rtol):
+    """Equal within ``rtol`` of each value, or of the array's scale where a value is near 0 (rounding)."""
+    ok = np.isfinite(theirs)
+    scale = np.max(np.abs(theirs[ok])) if ok.any() else 1.0
+    np.testing.assert_allclose(ours[ok], theirs[ok], rtol=rtol, atol=rtol * scale)
+
+
+@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("suffix, prefix", [("bin", ""), ("xml", "xml_")])
+def test_derivatives_and_activations_are_the_c_librarys(name, suffix, prefix):
+    c = expected(name)
+    model = LWPR.load(DATA / f"{name}.{suffix}")
+    X = c["X_test"]
+    y, J, conf, Jconf = model.predict_jacobian(X, return_conf=True)
+    y2, J2, H = model.predict_hessian(X)
+    np.testing.assert_array_equal(y, y2)
+    np.testing.assert_array_equal(J, J2)
+    np.testing.assert_allclose(as_c(y, c[prefix + "y"]), c[prefix + "y"], rtol=1e-10)
+    close(as_c(J, c[prefix + "J"]), c[prefix + "J"], 1e-8)
+    close(as_c(H, c[prefix + "H"]), c[prefix + "H"], 1e-8)
+    close(as_c(Jconf, c[prefix + "Jconf"]), c[prefix + "Jconf"], 1e-8)  # NaN in C where conf is 0: see below
+    assert np.all(as_c(Jconf, c[prefix + "Jconf"])[np.isnan(c[prefix + "Jconf"])] == 0.0)
+    np.testing.assert_array_equal(conf, model.predict(X, return_conf=True)[1])
+    np.testing.assert_allclose(as_c(model.max_activation(X), c[prefix + "max_w"]), c[prefix + "max_w"], rtol=1e-10)
+
+
+@settings(max_examples=12, deadline=None)
+@given(kernel=st.sampled_from(["gaussian", "bisquare"]), diag_only=st.booleans(), n_out=st.integers(1, 3),
+       seed=st.integers(0, 10_000))
+def test_derivatives_are_those_of_the_prediction_by_finite_differences(kernel, diag_only, n_out, seed):
+    from lwprfq.datasets import cross_data
+
+    rng = np.random.default_rng(seed)
+    X, y = cross_data(400, n_in=3, seed=seed)
+    Y = np.column_stack([y * (o + 1) + o * X[:, 2] for o in range(n_out)])
+    model = LWPR(3, init_D=8.0, w_gen=0.3, kernel=kernel, diag_only=diag_only, meta=not diag_only,
+                 norm_in=[1.0, 2.0, 0.5], norm_out=np.arange(1.0, n_out + 1.0)).fit(X, Y, n_epochs=2)
+    Q = rng.uniform(-0.8, 0.8, (20, 3))
+    shape = (len(Q), n_out, 3)
+    _, J, conf, Jconf = model.predict_jacobian(Q, return_conf=True, cutoff=0.0)
+    _, J2, H = model.predict_hessian(Q, cutoff=0.0)
+    J, Jconf, H = np.reshape(J, shape), np.reshape(Jconf, shape), np.reshape(H, shape + (3,))
+    h = 1e-6
+    for j in range(3):
+        step = np.zeros(3)
+        step[j] = h
+        up, upc = model.predict(Q + step, return_conf=True, cutoff=0.0)
+        down, downc = model.predict(Q - step, return_conf=True, cutoff=0.0)
+        fd = (np.reshape(up, shape[:2]) - np.reshape(down, shape[:2])) / (2 * h)
+        fdc = (np.reshape(upc, shape[:2]) - np.reshape(downc, shape[:2])) / (2 * h)
+        np.testing.assert_allclose(J[:, :, j], fd, rtol=1e-5, atol=1e-5 * np.abs(J).max())
+        np.testing.assert_allclose(Jconf[:, :, j], fdc, rtol=1e-4, atol=1e-4 * np.abs(Jconf).max())
+        fdH = (np.reshape(model.predict_jacobian(Q + step, cutoff=0.0)[1], shape)
+               - np.reshape(model.predict_jacobian(Q - step, cutoff=0.0)[1], shape)) / (2 * h)
+        np.testing.assert_allclose(H[:, :, :, j], fdH, rtol=1e-4, atol=1e-4 * np.abs(H).max())
+    np.testing.assert_allclose(H, np.swapaxes(H, 2, 3), rtol=1e-12, atol=1e-12 * np.abs(H).max())
+
+
+def test_derivative_calls_refuse_bad_input_as_predict_does():
+    model = LWPR.load(DATA / "multi3d2out.bin")
+    with pytest.raises(ValueError, match="X has 2 features"):
+        model.predict_jacobian(np.zeros((1, 2)))
+    with pytest.raises(ValueError, match="contains NaN"):
+        model.predict_hessian(np.array([[0.0, np.nan, 0.0]]))
+    with pytest.raises(ValueError, match="cutoff must lie in"):
+        model.predict_jacobian(np.zeros((1, 3)), cutoff=1.5)
+    from lwprfq import NotFittedError
+
+    with pytest.raises(NotFittedError):
+        LWPR(2).max_activation(np.zeros((1, 2)))

@@ -741,6 +741,95 @@ class LWPR:
             out, conf = out[:, 0], conf[:, 0]
         return (out, conf) if return_conf else out
 
+    def predict_jacobian(self, X, return_conf: bool = False, cutoff: float = 0.001):
+        """Predict every row of X with the Jacobian of the prediction, as the C library's ``lwpr_predict_J``.
+
+        Parameters
+        ----------
+        X : array of shape (n_samples, n_in)
+        return_conf : bool, default=False
+            Also return the confidence bounds and their Jacobian (``lwpr_predict_JcJ``).
+        cutoff : float, default=0.001
+            RFs activated at or below this are ignored.
+
+        Returns
+        -------
+        y : array of shape (n_samples,) or (n_samples, n_out)
+            As :meth:`predict`.
+        J : array of shape (n_samples, n_in) or (n_samples, n_out, n_in)
+            ``J[i, o, j] = d y_o / d x_j`` at row i (the output axis squeezed
+            as ``predict`` does when ``n_out`` is 1); 0 where no trusted field
+            is active.
+        conf, Jconf : when ``return_conf``, the bounds as :meth:`predict` gives
+            them and their Jacobian, shaped as y and J (see
+            :mod:`lwprfq.lwpr.derivatives` for the value at a bound of 0).
+        """
+        y, J, conf, Jconf, _ = self._derivatives(X, cutoff, return_conf, False)
+        return (y, J, conf, Jconf) if return_conf else (y, J)
+
+    def predict_hessian(self, X, cutoff: float = 0.001):
+        """Predict every row of X with the Jacobian and Hessian of the prediction, as ``lwpr_predict_JH``.
+
+        Returns ``(y, J, H)``: y and J as :meth:`predict_jacobian`, ``H[i, o, j, k]
+        = d2 y_o / dx_j dx_k``, shape (n_samples, n_out, n_in, n_in), the
+        output axis squeezed when ``n_out`` is 1.
+        """
+        y, J, _, _, H = self._derivatives(X, cutoff, False, True)
+        return y, J, H
+
+    def max_activation(self, X):
+        """The largest activation of any receptive field (trusted or not) per row and output, as ``lwpr_predict``'s
+        ``max_w``: shape (n_samples,) or (n_samples, n_out)."""
+        from .derivatives import all_fields, max_activation_rows
+
+        self._require_fitted()
+        X = self._check_X(X)
+        Xn = np.ascontiguousarray(X / self._ensure_checked()["norm_in"])
+        out = np.empty((X.shape[0], self.n_out_))
+        bisquare = self.kernel == "bisquare"
+        for o, store in enumerate(self.stores_):
+            column = np.empty(X.shape[0])
+            max_activation_rows(Xn, *all_fields(store, self.n_in_), bisquare, column)
+            out[:, o] = column
+        return out[:, 0] if self.n_out_ == 1 else out
+
+    def _derivatives(self, X, cutoff, with_conf: bool, with_hess: bool):
+        """y, J, conf, Jconf, H in the model's units, squeezed like predict (None for what was not asked)."""
+        from .derivatives import derivative_rows, field_maps
+
+        self._require_fitted()
+        X = self._check_X(X)
+        cutoff = check_number(cutoff, "cutoff", low=0.0, high=1.0, high_open=True)
+        checked = self._ensure_checked()
+        norm_in, norm_out = checked["norm_in"], checked["norm_out"]
+        Xn = np.ascontiguousarray(X / norm_in)
+        n, n_in, n_out = X.shape[0], self.n_in_, self.n_out_
+        y, J = np.empty((n, n_out)), np.empty((n, n_out, n_in))
+        Jconf = np.empty((n, n_out, n_in)) if with_conf else None
+        H = np.empty((n, n_out, n_in, n_in)) if with_hess else None
+        bisquare = self.kernel == "bisquare"
+        for o, store in enumerate(self.stores_):
+            centre, metric, beta0, slope, mean, maps, _, ss2, gamma, n_used = field_maps(store, n_in)
+            yo, Jo = np.empty(n), np.empty((n, n_in))
+            co, Jco = np.empty(n), np.empty((n, n_in) if with_conf else (0, n_in))
+            Ho = np.empty((n, n_in, n_in) if with_hess else (0, n_in, n_in))
+            derivative_rows(Xn, cutoff, bisquare, centre, metric, beta0, slope, mean, maps, ss2, gamma, n_used,
+                            with_conf, with_hess, yo, Jo, co, Jco, Ho)
+            y[:, o] = yo * norm_out[o]
+            J[:, o] = Jo * (norm_out[o] / norm_in)
+            if with_conf:
+                Jconf[:, o] = Jco * (norm_out[o] / norm_in)
+            if with_hess:
+                H[:, o] = Ho * (norm_out[o] / np.outer(norm_in, norm_in))
+        conf = None
+        if with_conf:
+            conf = self._predict_checked(X, True, cutoff)[1]
+        if n_out == 1:
+            y, J = y[:, 0], J[:, 0]
+            Jconf = Jconf[:, 0] if with_conf else None
+            H = H[:, 0] if with_hess else None
+        return y, J, conf, Jconf, H
+
     def _predict_output(self, o: int, Xn: np.ndarray, cutoff: float, with_conf: bool, out: np.ndarray,
                         conf: np.ndarray) -> np.ndarray:
         """Output o at the normalised rows Xn into ``out`` (and its bounds into ``conf``); returns ``out``."""

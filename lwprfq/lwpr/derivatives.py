@@ -1,0 +1,204 @@
+"""Derivatives of LWPR's prediction: Jacobians, Hessians, the confidence's Jacobian, the largest activation.
+
+As the C library computes them (``lwpr_predict_J``, ``lwpr_predict_JcJ``,
+``lwpr_predict_JH`` and ``lwpr_predict``'s ``max_w``).  The prediction
+``y = sum_k w_k y_k / sum_k w_k`` over the trusted fields activated above
+the cutoff has a field's affine model ``y_k = beta0 + slope . (x - mean)``
+and activation ``w_k(q)``, ``q = (x - c)' D (x - c)``, so
+
+    dy/dx   = (sum_k (y_k dw_k + w_k slope_k) - y sum_k dw_k) / W,   dw_k = 2 w'(q) D (x - c)
+    d2y/dx2 = (sum_k (y_k d2w_k + slope_k dw_k' + dw_k slope_k') - y sum_k d2w_k) / W - (dy a' + a dy'),
+
+with ``a = sum_k dw_k / W`` and ``d2w_k = 4 w''(q) D(x-c) (D(x-c))' + 2 w'(q) D``.  The
+confidence ``sqrt(R) / W``, ``R = sum_k w_k (sigma2_k + y_k^2) - W y^2``, is
+differentiated the same way, ``sigma2_k = Gamma_k (1 + w_k sum_j s_j^2 / SSs2_j)``
+with the field's PLS projections ``s``.  Each row is computed in normalised
+units and scaled back as the C library does.
+
+Deviation, stated: where the confidence is exactly 0 (R = 0, at the edge of a
+field's data) the C library's Jacobian of it is NaN (it differentiates a
+square root at 0); here it is 0, the one-sided limit of a minimum.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import _kernels as K
+from . import _layout as L
+
+
+def field_maps(store, n_in: int) -> tuple:
+    """The trusted fields' arrays the kernels read: centre, metric, beta0, slope, mean, and for the bounds
+    the projections' linear maps, coefficients, SSs2, Gamma and counts."""
+    keep, centre, metric, *_, table = K.gather_trusted(*store.arrays())
+    T = keep.size
+    beta0 = np.ascontiguousarray(table[:, 0])
+    slope = np.ascontiguousarray(table[:, 1:1 + 2 * n_in:2])
+    mean = np.ascontiguousarray(table[:, 2:2 + 2 * n_in:2])
+    maps = np.zeros((T, n_in, n_in))  # row j: ds_j/dx
+    beta = np.zeros((T, n_in))
+    ss2 = np.ones((T, n_in))
+    gamma = np.zeros(T)
+    n_used = np.zeros(T, dtype=np.int64)
+    for t, k in enumerate(keep):
+        nu = int(store.nreg[k])
+        if store.proj[k, L.N_DATA, nu - 1] <= 2.0 * n_in:  # as predict: the newest only once trusted
+            nu -= 1
+        n_used[t] = nu
+        residual = np.eye(n_in)  # x's residual after j projections, as a linear map of x
+        for j in range(nu):
+            maps[t, j] = store.pvec[k, L.U, j] @ residual
+            residual = residual - np.outer(store.pvec[k, L.P, j], maps[t, j])
+        beta[t, :nu] = store.proj[k, L.BETA, :nu]
+        ss2[t, :nu] = store.proj[k, L.SS2, :nu]
+        gamma[t] = store.proj[k, L.SUM_ECV2, nu - 1] / (store.proj[k, L.SUM_W, nu - 1] - store.scal[k, L.SSP])
+    return centre, metric, beta0, slope, mean, maps, beta, ss2, gamma, n_used
+
+
+@njit(cache=True, nogil=True)
+def derivative_rows(Xn, cutoff, bisquare, centre, metric, beta0, slope, mean, maps, ss2, gamma, n_used,
+                    want_conf, want_hess, y, J, conf, Jconf, H):  # pragma: no cover - compiled
+    """y, J (and conf, Jconf; H) of one output at every normalised row of ``Xn``, in normalised units."""
+    n, n_in = Xn.shape
+    T = centre.shape[0]
+    # beyond this q no field passes the cutoff: skip the exp (a margin keeps the exact test below decisive)
+    q_cut = (4.0 * (1.0 - np.sqrt(cutoff)) if bisquare else -2.0 * np.log(cutoff)) * (1.0 + 1e-9) + 1e-12
+    xc = np.empty(n_in)
+    Dx = np.empty(n_in)
+    dW = np.empty(n_in)
+    dN = np.empty(n_in)
+    dR = np.empty(n_in)
+    s = np.empty(n_in)
+    d2W = np.empty((n_in, n_in))
+    d2N = np.empty((n_in, n_in))
+    for r in range(n):
+        x = Xn[r]
+        W = 0.0
+        Nsum = 0.0
+        R = 0.0
+        dW[:] = 0.0
+        dN[:] = 0.0
+        dR[:] = 0.0
+        d2W[:, :] = 0.0
+        d2N[:, :] = 0.0
+        for t in range(T):
+            q = 0.0
+            for i in range(n_in):
+                xc[i] = x[i] - centre[t, i]
+            for i in range(n_in):
+                acc = 0.0
+                for j in range(n_in):
+                    acc += metric[t, i, j] * xc[j]
+                Dx[i] = acc
+                q += xc[i] * acc
+            if not q < q_cut:
+                continue
+            if bisquare:
+                u = 1.0 - 0.25 * q
+                if u < 0.0:
+                    continue
+                w = u * u
+                dwdq = -0.5 * u
+                ddw = 0.125
+            else:
+                w = np.exp(-0.5 * q)
+                dwdq = -0.5 * w
+                ddw = 0.25 * w
+            if not w > cutoff:
+                continue
+            yk = beta0[t]
+            for i in range(n_in):
+                yk += slope[t, i] * (x[i] - mean[t, i])
+            W += w
+            Nsum += w * yk
+            for i in range(n_in):
+                dW[i] += 2.0 * dwdq * Dx[i]
+                dN[i] += yk * 2.0 * dwdq * Dx[i] + w * slope[t, i]
+            if want_conf:
+                nu = n_used[t]
+                s_s2 = 0.0
+                for j in range(nu):
+                    sj = 0.0
+                    for i in range(n_in):
+                        sj += maps[t, j, i] * (x[i] - mean[t, i])
+                    s[j] = sj
+                    s_s2 += sj * sj / ss2[t, j]
+                sigma2 = gamma[t] * (1.0 + w * s_s2)
+                R += w * (sigma2 + yk * yk)
+                for i in range(n_in):
+                    acc = (sigma2 + yk * yk + w * gamma[t] * s_s2) * 2.0 * dwdq * Dx[i] + 2.0 * w * yk * slope[t, i]
+                    for j in range(nu):
+                        acc += w * gamma[t] * w * 2.0 * s[j] / ss2[t, j] * maps[t, j, i]
+                    dR[i] += acc
+            if want_hess:
+                for i in range(n_in):
+                    for j in range(n_in):
+                        d2w = 4.0 * ddw * Dx[i] * Dx[j] + 2.0 * dwdq * metric[t, i, j]
+                        d2W[i, j] += d2w
+                        d2N[i, j] += yk * d2w + 2.0 * dwdq * (slope[t, i] * Dx[j] + Dx[i] * slope[t, j])
+        if W > 0.0:
+            yr = Nsum / W
+            y[r] = yr
+            for i in range(n_in):
+                J[r, i] = (dN[i] - yr * dW[i]) / W
+            if want_conf:
+                R -= W * yr * yr
+                root = np.sqrt(abs(R))
+                conf[r] = root / W
+                for i in range(n_in):
+                    dRi = dR[i] - yr * yr * dW[i] - 2.0 * W * yr * J[r, i]
+                    Jconf[r, i] = 0.5 / (W * root) * dRi - conf[r] / W * dW[i] if R > 0.0 else 0.0
+            if want_hess:
+                for i in range(n_in):
+                    for j in range(n_in):
+                        H[r, i, j] = ((d2N[i, j] - yr * d2W[i, j]) / W
+                                      - (J[r, i] * dW[j] + dW[i] * J[r, j]) / W)
+        else:
+            y[r] = 0.0
+            J[r, :] = 0.0
+            if want_conf:
+                conf[r] = 1e20
+                Jconf[r, :] = 0.0
+            if want_hess:
+                H[r, :, :] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def max_activation_rows(Xn, centre, metric, bisquare, out):  # pragma: no cover - compiled
+    """The largest activation of any field (trusted or not) at every normalised row of ``Xn``."""
+    n, n_in = Xn.shape
+    xc = np.empty(n_in)
+    for r in range(n):
+        best = 0.0
+        for t in range(centre.shape[0]):
+            for i in range(n_in):
+                xc[i] = Xn[r, i] - centre[t, i]
+            q = 0.0
+            for i in range(n_in):
+                acc = 0.0
+                for j in range(n_in):
+                    acc += metric[t, i, j] * xc[j]
+                q += xc[i] * acc
+            if bisquare:
+                u = 1.0 - 0.25 * q
+                w = u * u if u > 0.0 else 0.0
+            else:
+                w = np.exp(-0.5 * q)
+            if w > best:
+                best = w
+        out[r] = best
+
+
+def all_fields(store, n_in: int) -> tuple:
+    """Every field's centre and full metric (trusted or not), for :func:`max_activation_rows`."""
+    k = store.n_rfs
+    centre = np.ascontiguousarray(store.vec[:k, L.C])
+    if store.mat.shape[2] == 1:  # diagonal layout
+        metric = np.zeros((k, n_in, n_in))
+        idx = np.arange(n_in)
+        metric[:, idx, idx] = store.mat[:k, L.D, 0]
+    else:
+        metric = np.ascontiguousarray(store.mat[:k, L.D])
+    return centre, metric
