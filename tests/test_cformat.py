@@ -247,3 +247,15 @@ def test_derivative_calls_refuse_bad_input_as_predict_does():
 
     with pytest.raises(NotFittedError):
         LWPR(2).max_activation(np.zeros((1, 2)))
+
+
+def test_one_element_targets_update_as_floats_do_and_derivatives_follow_learning():
+    model = LWPR.load(DATA / "sinc1d_bisquare.bin")
+    twin = LWPR.load(DATA / "sinc1d_bisquare.bin")
+    x = np.array([0.3])
+    before = model.predict_jacobian(x[None])[1].copy()
+    assert model.update(x, np.array([0.9])) == twin.update(x, 0.9)
+    assert model == twin
+    after = model.predict_jacobian(x[None])[1]  # the cached field maps follow the new state
+    np.testing.assert_array_equal(after, twin.predict_jacobian(x[None])[1])
+    assert not np.array_equal(after, before)

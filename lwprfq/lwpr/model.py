@@ -531,6 +531,8 @@ class LWPR:
         # with the kernel's arguments built for the store's current arrays.
         checked = self.__dict__.get("_checked")
         call = checked.get("single") if checked is not None else None
+        if type(y) is np.ndarray and y.dtype is _FLOAT64 and y.size == 1 and y.ndim <= 1:
+            y = y.item()  # a one-element target takes the fast path as a float does
         if (
             call is not None
             and type(x) is np.ndarray
@@ -809,7 +811,12 @@ class LWPR:
         H = np.empty((n, n_out, n_in, n_in)) if with_hess else None
         bisquare = self.kernel == "bisquare"
         for o, store in enumerate(self.stores_):
-            centre, metric, beta0, slope, mean, maps, _, ss2, gamma, n_used = field_maps(store, n_in)
+            key = (id(self.stores_), self.n_data_)  # as _gathered: recomputed once the model learns again
+            cached = getattr(store, "_field_maps", None)
+            if cached is None or cached[0] != key:
+                cached = (key, field_maps(store, n_in))
+                store._field_maps = cached
+            centre, metric, beta0, slope, mean, maps, _, ss2, gamma, n_used = cached[1]
             yo, Jo = np.empty(n), np.empty((n, n_in))
             co, Jco = np.empty(n), np.empty((n, n_in) if with_conf else (0, n_in))
             Ho = np.empty((n, n_in, n_in) if with_hess else (0, n_in, n_in))
