@@ -259,3 +259,19 @@ def test_one_element_targets_update_as_floats_do_and_derivatives_follow_learning
     after = model.predict_jacobian(x[None])[1]  # the cached field maps follow the new state
     np.testing.assert_array_equal(after, twin.predict_jacobian(x[None])[1])
     assert not np.array_equal(after, before)
+
+
+def test_one_row_predictions_are_the_batchs_and_refuse_what_predict_refuses():
+    from lwprfq.datasets import cross_data
+
+    X, y = cross_data(300, seed=2)
+    model = LWPR(2, init_D=50.0, w_gen=0.2).fit(X, y, n_epochs=3)
+    rows = np.array([model.predict(X[i:i + 1])[0] for i in range(100)])  # the first builds the path, the rest use it
+    np.testing.assert_array_equal(rows, model.predict(X[:100]))
+    for bad, says in ((np.array([[np.nan, 0.0]]), "contains NaN"), (np.zeros((1, 3)), "X has 3 features")):
+        with pytest.raises(ValueError, match=says):
+            model.predict(bad)
+    model.update(X[0], 2.0)  # a new state: the path follows it
+    np.testing.assert_array_equal(model.predict(X[:1]), model.predict(X[:2])[:1])
+    model.kernel = "bisquare"  # a new parameter: so does it
+    np.testing.assert_array_equal(model.predict(X[:1]), model.predict(X[:2])[:1])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +15,7 @@ from . import _layout as L
 
 _KERNELS = {"gaussian": L.GAUSSIAN, "bisquare": L.BISQUARE}
 _FLOAT64 = np.dtype(np.float64)
+_isfinite = math.isfinite
 _FLOAT_TYPES = (float, np.float64)
 
 
@@ -239,6 +241,7 @@ class LWPR:
         # a changed parameter is validated again before it is used
         if name in _PARAM_NAMES:
             self.__dict__.pop("_checked", None)
+            self.__dict__.pop("_one_row", None)
         object.__setattr__(self, name, value)
 
     def __repr__(self) -> str:
@@ -497,6 +500,7 @@ class LWPR:
     def __getstate__(self):
         state = dict(self.__dict__)
         state.pop("_checked", None)
+        state.pop("_one_row", None)
         return state
 
     def __setstate__(self, state):
@@ -707,10 +711,31 @@ class LWPR:
         y : array of shape (n_samples,) or (n_samples, n_out) when n_out > 1
         conf : same shape, when ``return_conf``.  1e20 where no RF is trusted.
         """
+        # A controller's query, one row per control step: a float64 row of a model with one output and unit
+        # normalisation goes straight to the compiled scan, its arguments built once per model state.
+        one = self.__dict__.get("_one_row")
+        if (one is not None and not return_conf and type(X) is np.ndarray and X.dtype is _FLOAT64
+                and X.shape == one[1] and type(cutoff) is float and 0.0 <= cutoff < 1.0
+                and one[0] == (id(self.stores_), self.n_data_) and X.flags.c_contiguous
+                and all(map(_isfinite, X[0].tolist()))):
+            out = np.empty(1)
+            K._predict_mean(one[2], X, 0, cutoff, *one[3], out)
+            return out
         self._require_fitted()
         X = self._check_X(X)
         cutoff = check_number(cutoff, "cutoff", low=0.0, high=1.0, high_open=True)
+        if X.shape[0] == 1 and not return_conf:
+            self._prepare_one_row()
         return self._predict_checked(X, return_conf, cutoff)
+
+    def _prepare_one_row(self) -> None:
+        """Build (or refresh) the one-row path of :meth:`predict` for the model's current state."""
+        checked = self._ensure_checked()
+        if self.n_out_ != 1 or not checked["unit_norm"] or type(self) is not LWPR:
+            return
+        keep, centre, metric, centre_t, diag_t, _, _, _, table = self._gathered()[0]
+        args = (centre, metric, centre_t, diag_t, table, checked["par"])
+        self.__dict__["_one_row"] = ((id(self.stores_), self.n_data_), (1, self.n_in_), checked["dims"], args)
 
     def _predict_checked(self, X, return_conf: bool = False, cutoff: float = 0.001):
         """:meth:`predict` on ``X`` its caller has validated: finite float64, shape (n, n_in_).
