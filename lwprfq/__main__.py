@@ -66,7 +66,8 @@ def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m lwprfq", description="Fitted-Q iteration with LWPR")
     sub = parser.add_subparsers(dest="command", required=True)
     bench = sub.add_parser("bench", help="LWPR accuracy and throughput, Fitted-Q timings")
-    bench.add_argument("tasks", nargs="*", help="LWPR tasks, fitted_q, learning_d, trees or trees_iterations "
+    bench.add_argument("tasks", nargs="*", help="LWPR tasks, fitted_q, learning_d, trees, files (the C library's "
+                       "formats), derivatives (Jacobians, one-row calls) or trees_iterations "
                        "(default: all but trees_iterations, which runs minutes of Fitted-Q)")
     bench.add_argument("--seeds", type=int, default=5, help="number of seeds (default 5)")
     for name, text in (("reproduce", "compute the records not yet on disk (or check them), then write the figures"),
@@ -142,7 +143,7 @@ def _bench(args) -> int:
 
     if args.seeds < 1:
         _parser().exit(2, f"python -m lwprfq bench: error: --seeds {args.seeds}: give a positive number of seeds\n")
-    others = ("fitted_q", "learning_d", "trees", "trees_iterations")
+    others = ("fitted_q", "learning_d", "trees", "trees_iterations", "files", "derivatives")
     lwpr_tasks = [t for t in args.tasks if t not in others]
     if lwpr_tasks or not args.tasks:
         print(b.format_results(b.run(lwpr_tasks, range(args.seeds))))
@@ -152,6 +153,10 @@ def _bench(args) -> int:
         print(b.format_learning_d(b.learning_d_benchmark()))
     if "trees" in args.tasks or not args.tasks:
         print(b.format_trees(b.trees_benchmark()))
+    if "files" in args.tasks or not args.tasks:
+        print(b.format_files(b.files_benchmark()))
+    if "derivatives" in args.tasks or not args.tasks:
+        print(b.format_derivatives(b.derivatives_benchmark()))
     if "trees_iterations" in args.tasks:
         from .report import markdown
 

@@ -328,3 +328,91 @@ def trees_iterations(mc_sizes=(20, 50), mc_iterations=(50, 150), noise=(1, 4), n
             rows.append({"problem": f"pendulum + {k} noise", "size": r["n_transitions"], "iterations": its,
                          "average_length": r["average_length"]})
     return rows
+
+
+def files_benchmark(n_in: int = 10, n_samples: int = 1000, seed: int = 0, repeats: int = 3) -> dict:
+    """Seconds to save and load a model of ``n_in`` inputs and about a thousand fields, in both file formats.
+
+    The model: ``n_samples`` uniform inputs and the cross function of the
+    first two, narrow fields (``init_D = 50``), so that most samples open a
+    field of their own.  Best of ``repeats``; the files go to a temporary folder.
+    """
+    import tempfile
+    from pathlib import Path
+
+    from .datasets import cross_data
+
+    X, y = cross_data(n_samples, n_in=n_in, seed=seed)
+    model = LWPR(n_in, init_D=50.0, update_D=False).fit(X, y)
+    out = {"n_in": n_in, "n_rfs": model.n_rfs}
+    folder = Path(tempfile.mkdtemp(prefix="lwprfq-bench-"))
+    for fmt in ("binary", "xml"):
+        path = folder / f"model.{'xml' if fmt == 'xml' else 'bin'}"
+        save_s = load_s = np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            model.save(path)
+            save_s = min(save_s, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            LWPR.load(path)
+            load_s = min(load_s, time.perf_counter() - t0)
+        out[fmt] = {"save_s": save_s, "load_s": load_s, "bytes": path.stat().st_size}
+    return out
+
+
+def format_files(r: dict) -> str:
+    return "\n".join(f"C library's {fmt} file, {r['n_in']} inputs, {r['n_rfs']} fields ({r[fmt]['bytes']} bytes): "
+                     f"save {1e3 * r[fmt]['save_s']:.1f} ms, load {1e3 * r[fmt]['load_s']:.1f} ms"
+                     for fmt in ("binary", "xml"))
+
+
+def derivatives_benchmark(seed: int = 0, n_rows: int = 1_000_000, n_calls: int = 2000) -> dict:
+    """Rows per second of predict_jacobian and predict on cross2d's model, and microseconds of one-row calls.
+
+    The model is the bench's cross2d task (learnt metric, about 50 fields);
+    batch figures are on ``n_rows`` uniform rows, one-row figures the best of
+    three loops of ``n_calls`` calls (``predict(x[None, :])``,
+    ``predict_jacobian(x[None, :])``, ``update(x, y)`` with y a float and a
+    one-element array, each update on a copy of the model).
+    """
+    task = TASKS["cross2d"]
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1.0, 1.0, (task.n_train, 2))
+    y = cross2d(X) + 0.1 * rng.standard_normal(task.n_train)
+    model = LWPR(2, **task.params).fit(X, y, n_epochs=task.n_epochs, shuffle=True, random_state=seed)
+    Q = rng.uniform(-1.0, 1.0, (n_rows, 2))
+    model.predict_jacobian(Q[:2])  # compiles or loads the kernels
+    model.predict(Q[:2])
+    t0 = time.perf_counter()
+    model.predict_jacobian(Q)
+    t_jac = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    model.predict(Q)
+    t_pred = time.perf_counter() - t0
+    rows = [X[i % X.shape[0]][None, :].copy() for i in range(n_calls)]
+
+    def per_call(f):
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for i in range(n_calls):
+                f(i)
+            best = min(best, time.perf_counter() - t0)
+        return 1e6 * best / n_calls
+
+    floats = [float(v) for v in y[np.arange(n_calls) % y.size]]
+    arrays = [np.array([v]) for v in floats]
+    single, single_a = copy.deepcopy(model), copy.deepcopy(model)
+    return {"n_rfs": model.n_rfs, "jacobian_rows_per_s": n_rows / t_jac, "predict_rows_per_s": n_rows / t_pred,
+            "predict_us": per_call(lambda i: model.predict(rows[i])),
+            "jacobian_us": per_call(lambda i: model.predict_jacobian(rows[i])),
+            "update_float_us": per_call(lambda i: single.update(rows[i][0], floats[i])),
+            "update_array_us": per_call(lambda i: single_a.update(rows[i][0], arrays[i]))}
+
+
+def format_derivatives(r: dict) -> str:
+    return (f"cross2d ({r['n_rfs']} fields): predict_jacobian {r['jacobian_rows_per_s'] / 1e6:.2f}M rows/s, predict "
+            f"{r['predict_rows_per_s'] / 1e6:.2f}M rows/s "
+            f"(ratio {r['predict_rows_per_s'] / r['jacobian_rows_per_s']:.2f}); "
+            f"one row: predict {r['predict_us']:.2f} us, predict_jacobian {r['jacobian_us']:.2f} us, update "
+            f"{r['update_float_us']:.2f} us (float y), {r['update_array_us']:.2f} us (array y)")
