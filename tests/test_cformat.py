@@ -275,3 +275,18 @@ def test_one_row_predictions_are_the_batchs_and_refuse_what_predict_refuses():
     np.testing.assert_array_equal(model.predict(X[:1]), model.predict(X[:2])[:1])
     model.kernel = "bisquare"  # a new parameter: so does it
     np.testing.assert_array_equal(model.predict(X[:1]), model.predict(X[:2])[:1])
+
+
+def test_one_row_jacobians_are_the_batchs():
+    from lwprfq.datasets import cross_data
+
+    X, y = cross_data(300, seed=4)
+    model = LWPR(2, init_D=50.0, w_gen=0.2).fit(X, y, n_epochs=3)
+    rows = [model.predict_jacobian(X[i:i + 1]) for i in range(50)]
+    batch_y, batch_J = model.predict_jacobian(X[:50])
+    np.testing.assert_array_equal(np.concatenate([r[0] for r in rows]), batch_y)
+    np.testing.assert_array_equal(np.concatenate([r[1] for r in rows]), batch_J)
+    with pytest.raises(ValueError, match="contains inf"):
+        model.predict_jacobian(np.array([[np.inf, 0.0]]))
+    model.update(X[0], -1.0)
+    np.testing.assert_array_equal(model.predict_jacobian(X[:1])[1], model.predict_jacobian(X[:2])[1][:1])
