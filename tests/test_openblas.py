@@ -67,3 +67,18 @@ def test_gaussians_are_the_c_librarys_exp():
     sq = np.random.default_rng(0).uniform(0.0, 50.0, (300, 7))
     expected = np.array([[math.exp(-0.5 * v) for v in row] for row in sq])
     assert np.array_equal(_gaussians(sq), expected)
+
+
+def test_a_plain_import_leaves_the_process_alone_and_the_command_line_pins():
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
+    probe = ("import os, sys; import lwprfq; from lwprfq import LWPR; "
+             "print(os.environ.get('OPENBLAS_CORETYPE'), 'numpy' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, check=True).stdout
+    assert out.split() == ["None", "True"]  # LWPR loads numpy, and nothing sets the variable
+    probe = "import os, sys; import lwprfq.__main__; print(os.environ.get('OPENBLAS_CORETYPE'), 'numpy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, check=True).stdout
+    pinned = platform.machine().lower() in ("x86_64", "amd64") and _openblas._has_avx2_fma()
+    assert out.split() == [_openblas.KERNELS if pinned else "None", "False"]  # pinned before numpy loads
