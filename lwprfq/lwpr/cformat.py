@@ -20,6 +20,7 @@ further learning; the model's name comes back as ``name_``.
 
 from __future__ import annotations
 
+import functools
 import struct
 from pathlib import Path
 
@@ -127,12 +128,52 @@ def read_binary(path, data: bytes | None = None):
             where = f"output {o}, field {k}"
             r.tag(b"[RF]", where)
             n_reg = r.count(f"{where}: nReg", 1, n)
-            fields.append({name: _read_value(r, kind, n, n_out, n_reg, f"{where}: {name}") for name, kind in RF_FIELDS})
+            fields.append(_read_field(r, n, n_reg, where))
         outputs.append((n_pruned, fields))
     r.tag(b"RPWL", "the end of the file")
     if r.pos != len(r.data):
         raise LWPRFileError(path, f"{len(r.data) - r.pos} bytes follow the end mark RPWL")
     return assemble(path, head, outputs)
+
+
+_SPLIT = [name for name, _ in RF_FIELDS].index("trustworthy")  # the one int among a field's doubles
+
+
+def _read_field(r: _Reader, n: int, n_reg: int, where: str) -> dict:
+    """One field's statistics after its ``nReg``: the doubles before and after ``trustworthy`` read in one go."""
+    field = {}
+    for part in (RF_FIELDS[:_SPLIT], RF_FIELDS[_SPLIT + 1:]):
+        shapes, sizes = _layout_of(part, n, n_reg)
+        raw = r.take(8 * sum(sizes), f"{where}'s statistics")
+        values = np.frombuffer(raw, dtype="<f8").astype(np.float64)
+        if not np.all(np.isfinite(values)):
+            bad = int(np.argmin(np.isfinite(values)))
+            name = part[int(np.searchsorted(np.cumsum(sizes), bad, side="right"))][0]
+            raise LWPRFileError(r.path, f"{where}: {name} holds a value that is not a finite number")
+        offset = 0
+        for (name, kind), shape, size in zip(part, shapes, sizes):
+            chunk = values[offset:offset + size]
+            offset += size
+            if kind in ("m", "p"):
+                field[name] = chunk.reshape(shape[::-1]).T.copy()  # written column by column
+            elif kind == "s":
+                field[name] = float(chunk[0])
+            else:
+                field[name] = chunk
+        if "trustworthy" not in field:
+            field["trustworthy"] = r.count(f"{where}: trustworthy", 0, 1)
+    return field
+
+
+@functools.lru_cache(maxsize=64)
+def _layout_of(part: tuple, n: int, n_reg: int) -> tuple:
+    """The shapes and sizes of a run of a field's statistics, for n inputs and n_reg projections."""
+    shapes = [_shape(kind, n, 0, n_reg) for _, kind in part]
+    return shapes, [int(np.prod(shape)) for shape in shapes]
+
+
+def _shape(kind: str, n: int, n_out: int, n_reg: int) -> tuple:
+    return {"m": (n, n), "p": (n, n_reg), "r": (n_reg,), "v": (n,), "o": (n_out,), "s": (1,)}[kind]
 
 
 def _read_value(r: _Reader, kind: str, n: int, n_out: int, n_reg: int, what: str):
