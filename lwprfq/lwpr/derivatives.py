@@ -202,3 +202,58 @@ def all_fields(store, n_in: int) -> tuple:
     else:
         metric = np.ascontiguousarray(store.mat[:k, L.D])
     return centre, metric
+
+
+@njit(cache=True, nogil=True)
+def jacobian_row(X, cutoff, bisquare, centre, metric, table, J):  # pragma: no cover - compiled
+    """The prediction (returned) and its Jacobian (into ``J[0]``) at the one normalised row of ``X``.
+
+    The one-row path of ``predict_jacobian``: the arithmetic of
+    :func:`derivative_rows` without bounds or Hessian, on the arrays
+    ``predict`` already gathers (``table``: beta0, then the pairs (slope_i,
+    mean_i)), so that a controller's call unboxes seven arguments.
+    """
+    n_in = X.shape[1]
+    q_cut = (4.0 * (1.0 - np.sqrt(cutoff)) if bisquare else -2.0 * np.log(cutoff)) * (1.0 + 1e-9) + 1e-12
+    W = 0.0
+    Nsum = 0.0
+    dW = np.zeros(n_in)
+    dN = np.zeros(n_in)
+    Dx = np.empty(n_in)
+    for t in range(centre.shape[0]):
+        q = 0.0
+        for i in range(n_in):
+            acc = 0.0
+            for j in range(n_in):
+                acc += metric[t, i, j] * (X[0, j] - centre[t, j])
+            Dx[i] = acc
+            q += (X[0, i] - centre[t, i]) * acc
+        if not q < q_cut:
+            continue
+        if bisquare:
+            u = 1.0 - 0.25 * q
+            if u < 0.0:
+                continue
+            w = u * u
+            dwdq = -0.5 * u
+        else:
+            w = np.exp(-0.5 * q)
+            dwdq = -0.5 * w
+        if not w > cutoff:
+            continue
+        yk = table[t, 0]
+        for i in range(n_in):
+            yk += table[t, 1 + 2 * i] * (X[0, i] - table[t, 2 + 2 * i])
+        W += w
+        Nsum += w * yk
+        for i in range(n_in):
+            dW[i] += 2.0 * dwdq * Dx[i]
+            dN[i] += yk * 2.0 * dwdq * Dx[i] + w * table[t, 1 + 2 * i]
+    if W > 0.0:
+        y = Nsum / W
+        for i in range(n_in):
+            J[0, i] = (dN[i] - y * dW[i]) / W
+        return y
+    for i in range(n_in):
+        J[0, i] = 0.0
+    return 0.0

@@ -799,8 +799,9 @@ class LWPR:
                 and one[0] == (id(self.stores_), self.n_data_) and X.flags.c_contiguous
                 and all(map(_isfinite, X[0].tolist()))):
             # a controller's query: one row of a one-output, unit-normalised model, straight to the kernel
-            y, J = np.empty(1), np.empty(one[1])
-            one[2](X, cutoff, *one[3], y, J, _NO_CONF, _NO_JCONF, _NO_H)
+            J = np.empty(one[1])
+            y = np.empty(1)
+            y[0] = one[2](X, cutoff, *one[3], J)
             return y, J
         y, J, conf, Jconf, _ = self._derivatives(X, cutoff, return_conf, False)
         if np.shape(X)[0] == 1 and not return_conf:
@@ -809,14 +810,14 @@ class LWPR:
 
     def _prepare_one_row_jacobian(self) -> None:
         """Build the one-row path of :meth:`predict_jacobian` for the model's current state (after a general call)."""
-        from .derivatives import derivative_rows
+        from .derivatives import jacobian_row
 
         checked = self._ensure_checked()
         if self.n_out_ != 1 or not checked["unit_norm"] or type(self) is not LWPR:
             return
-        centre, metric, beta0, slope, mean, maps, _, ss2, gamma, n_used = self.stores_[0]._field_maps[1]
-        args = (self.kernel == "bisquare", centre, metric, beta0, slope, mean, maps, ss2, gamma, n_used, False, False)
-        self.__dict__["_one_row_J"] = ((id(self.stores_), self.n_data_), (1, self.n_in_), derivative_rows, args)
+        _, centre, metric, *_, table = self._gathered()[0]
+        args = (self.kernel == "bisquare", centre, metric, table)
+        self.__dict__["_one_row_J"] = ((id(self.stores_), self.n_data_), (1, self.n_in_), jacobian_row, args)
 
     def predict_hessian(self, X, cutoff: float = 0.001):
         """Predict every row of X with the Jacobian and Hessian of the prediction, as ``lwpr_predict_JH``.
@@ -899,9 +900,6 @@ class LWPR:
 _PARAM_NAMES = frozenset(LWPR._param_names())
 #: where predict_rows would write bounds that were not asked for (it writes none)
 _NO_CONF = np.empty(0)
-#: the Jacobian of the bounds and the Hessian, where derivative_rows writes none
-_NO_JCONF = np.empty((0, 0))
-_NO_H = np.empty((0, 0, 0))
 
 #: validated parameter arrays per distinct parameter set (see LWPR._check_params)
 _CHECKED: dict = {}
