@@ -2,7 +2,7 @@
 
 ``python -m lwprfq reproduce --check`` recomputes committed records into a
 scratch folder and compares their results with the committed ones
-(:func:`check`), in two tiers: every record (the full tier, about 36
+(:func:`check`), in two tiers: every record (the full tier, about 65
 minutes on 2 workers), or with ``--quick`` the fixed selection of
 :func:`quick_selection` (one record of every kind of run, at its cheapest
 setting: a few minutes), which the test-suite runs.  ``reproduce`` and
