@@ -2,7 +2,7 @@
 
 ``python -m lwprfq reproduce``                   compute the records not yet on disk, then the figures
 ``python -m lwprfq reproduce --check --quick``   recompute one record of every kind of run and compare (minutes)
-``python -m lwprfq reproduce --check``           recompute every committed record and compare (about 36 minutes)
+``python -m lwprfq reproduce --check``           recompute every committed record and compare (about 65 minutes)
 ``python -m lwprfq figures``                     rewrite paper_figures/ and the README's results (seconds)
 ``python -m lwprfq bench``                       LWPR and Fitted-Q benchmarks
 

@@ -3,7 +3,7 @@
 ``test_the_check_tier_recomputes_its_records_bit_for_bit`` is the one test
 that recomputes committed records: the quick tier (``reproduce --check
 --quick``, a few minutes), or every record with ``LWPRFQ_FULL_CHECK=1``
-(about 36 minutes on 2 workers), as ``.ci/run`` documents.
+(about 65 minutes on 2 workers), as ``.ci/run`` documents.
 """
 
 from __future__ import annotations

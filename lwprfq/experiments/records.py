@@ -24,7 +24,7 @@ _RUN_FILE = re.compile(r"run_(\d+)\.json")
 
 
 def default_results_dir() -> Path:
-    """``$LWPRFQ_RESULTS`` if set (the test-suite points it at an empty folder), else DEFAULT_RESULTS."""
+    """``$LWPRFQ_RESULTS`` if set (the test-suite points it at a scratch copy of the records), else DEFAULT_RESULTS."""
     env = os.environ.get("LWPRFQ_RESULTS")
     return Path(env) if env else DEFAULT_RESULTS
 
