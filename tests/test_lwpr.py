@@ -218,7 +218,7 @@ def test_float32_screen_keeps_every_field_inside_the_cut(cross_model):
     dims, par = checked["dims"], checked["par"]
     screened, plain = np.empty(len(X)), np.empty(len(X))
     assert K._predict_screened(dims, X, cutoff, *gathered[5:9], par, screened) == len(X)
-    K._predict_mean(dims, X, 0, cutoff, *gathered[1:5], gathered[8], par, plain)
+    K.predict_mean(dims, X, 0, cutoff, *gathered[1:5], gathered[8], par, plain)
     assert np.array_equal(screened, plain)
 
 

@@ -994,7 +994,7 @@ def predict_rows(dims, X, cutoff, keep, centre, metric, centre_t, diag_t, centre
     start = 0
     if par[DIAG_ONLY] != 0.0 and table.shape[0] >= SCREEN_MIN_FIELDS:
         start = _predict_screened(dims, X, cutoff, centre_t32, diag_t32, screen, table, par, out)
-    _predict_mean(dims, X, start, cutoff, centre, metric, centre_t, diag_t, table, par, out)
+    predict_mean(dims, X, start, cutoff, centre, metric, centre_t, diag_t, table, par, out)
 
 
 @inline
@@ -1098,7 +1098,7 @@ SCREEN_MIN_FIELDS = 64
 
 @jit
 def _predict_screened(dims, X, cutoff, centre_t32, diag_t32, screen, table, par, out):
-    """:func:`_predict_mean` through the float32 screen, for as long as it pays; returns the first row not done.
+    """:func:`predict_mean` through the float32 screen, for as long as it pays; returns the first row not done.
 
     Compiled apart from the plain loop, which it would otherwise slow down.
     """
@@ -1123,7 +1123,7 @@ def _predict_screened(dims, X, cutoff, centre_t32, diag_t32, screen, table, par,
 
 
 @jit
-def _predict_mean(dims, X, start, cutoff, centre, metric, centre_t, diag_t, table, par, out):
+def predict_mean(dims, X, start, cutoff, centre, metric, centre_t, diag_t, table, par, out):
     """Eq. (9) for rows ``start, start+1, ...``: every field's distance, each active one added as it is found.
 
     Adding the fields as the scan finds them, from the rows of ``table``,

@@ -721,7 +721,7 @@ class LWPR:
                 and one[0] == (id(self.stores_), self.n_data_) and X.flags.c_contiguous
                 and all(map(_isfinite, X[0].tolist()))):
             out = np.empty(1)
-            K._predict_mean(one[2], X, 0, cutoff, *one[3], out)
+            K.predict_mean(one[2], X, 0, cutoff, *one[3], out)
             return out
         self._require_fitted()
         X = self._check_X(X)
