@@ -25,14 +25,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import _kernels as K
 from . import _layout as L
 
 
-def field_maps(store, n_in: int) -> tuple:
+def field_maps(store, gathered: tuple, n_in: int) -> tuple:
     """The trusted fields' arrays the kernels read: centre, metric, beta0, slope, mean, and for the bounds
-    the projections' linear maps, coefficients, SSs2, Gamma and counts."""
-    keep, centre, metric, *_, table = K.gather_trusted(*store.arrays())
+    the projections' linear maps, coefficients, SSs2, Gamma and counts.
+
+    ``gathered`` is the store's ``gather_trusted`` tuple, which predict already caches (``LWPR._gathered``).
+    """
+    keep, centre, metric, *_, table = gathered
     T = keep.size
     beta0 = np.ascontiguousarray(table[:, 0])
     slope = np.ascontiguousarray(table[:, 1:1 + 2 * n_in:2])

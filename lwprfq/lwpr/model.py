@@ -864,7 +864,7 @@ class LWPR:
             key = (id(self.stores_), self.n_data_)  # as _gathered: recomputed once the model learns again
             cached = getattr(store, "_field_maps", None)
             if cached is None or cached[0] != key:
-                cached = (key, field_maps(store, n_in))
+                cached = (key, field_maps(store, self._gathered()[o], n_in))
                 store._field_maps = cached
             centre, metric, beta0, slope, mean, maps, _, ss2, gamma, n_used = cached[1]
             yo, Jo = np.empty(n), np.empty((n, n_in))
