@@ -2,7 +2,7 @@
 
 ``python -m lwprfq reproduce``                   compute the records not yet on disk, then the figures
 ``python -m lwprfq reproduce --check --quick``   recompute one record of every kind of run and compare (minutes)
-``python -m lwprfq reproduce --check``           recompute every committed record and compare (about 65 minutes)
+``python -m lwprfq reproduce --check``           recompute every committed record and compare (about 83 minutes)
 ``python -m lwprfq figures``                     rewrite paper_figures/ and the README's results (seconds)
 ``python -m lwprfq bench``                       LWPR and Fitted-Q benchmarks
 
@@ -70,6 +70,9 @@ def _parser() -> argparse.ArgumentParser:
                        "formats), derivatives (Jacobians, one-row calls) or trees_iterations "
                        "(default: all but trees_iterations, which runs minutes of Fitted-Q)")
     bench.add_argument("--seeds", type=int, default=5, help="number of seeds (default 5)")
+    bench.add_argument("--c-library", default=None, metavar="PATH",
+                       help="with derivatives: time the C library's one-row calls too (its liblwpr.so, built from "
+                            "ipab-slmc/lwpr)")
     for name, text in (("reproduce", "compute the records not yet on disk (or check them), then write the figures"),
                        ("figures", "write tables and figures from the records")):
         p = sub.add_parser(name, help=text)
@@ -143,6 +146,8 @@ def _bench(args) -> int:
 
     if args.seeds < 1:
         _parser().exit(2, f"python -m lwprfq bench: error: --seeds {args.seeds}: give a positive number of seeds\n")
+    if args.c_library is not None and not Path(args.c_library).is_file():
+        _parser().exit(2, f"python -m lwprfq bench: error: --c-library {args.c_library}: no such file\n")
     others = ("fitted_q", "learning_d", "trees", "trees_iterations", "files", "derivatives")
     lwpr_tasks = [t for t in args.tasks if t not in others]
     if lwpr_tasks or not args.tasks:
@@ -156,9 +161,9 @@ def _bench(args) -> int:
     if "files" in args.tasks or not args.tasks:
         print(b.format_files(b.files_benchmark()))
     if "derivatives" in args.tasks or not args.tasks:
-        print(b.format_derivatives(b.derivatives_benchmark()))
+        print(b.format_derivatives(b.derivatives_benchmark(c_library=args.c_library)))
     if "trees_iterations" in args.tasks:
-        from .report import markdown
+        from .reporting import markdown
 
         print(markdown(b.trees_iterations(), digits=3))
     return 0

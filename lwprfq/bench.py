@@ -366,14 +366,17 @@ def format_files(r: dict) -> str:
                      for fmt in ("binary", "xml"))
 
 
-def derivatives_benchmark(seed: int = 0, n_rows: int = 1_000_000, n_calls: int = 2000) -> dict:
+def derivatives_benchmark(seed: int = 0, n_rows: int = 1_000_000, n_calls: int = 2000, c_library=None) -> dict:
     """Rows per second of predict_jacobian and predict on cross2d's model, and microseconds of one-row calls.
 
     The model is the bench's cross2d task (learnt metric, about 50 fields);
     batch figures are on ``n_rows`` uniform rows, one-row figures the best of
     three loops of ``n_calls`` calls (``predict(x[None, :])``,
     ``predict_jacobian(x[None, :])``, ``update(x, y)`` with y a float and a
-    one-element array, each update on a copy of the model).
+    one-element array, each update on a copy of the model).  With
+    ``c_library`` (the path of the C library's ``liblwpr.so``) the C
+    library's ``lwpr_predict``, ``lwpr_predict_J`` and ``lwpr_update`` on the
+    same model through ctypes are timed too, each loop interleaved with ours.
     """
     task = TASKS["cross2d"]
     rng = np.random.default_rng(seed)
@@ -403,11 +406,58 @@ def derivatives_benchmark(seed: int = 0, n_rows: int = 1_000_000, n_calls: int =
     floats = [float(v) for v in y[np.arange(n_calls) % y.size]]
     arrays = [np.array([v]) for v in floats]
     single, single_a = copy.deepcopy(model), copy.deepcopy(model)
+    calls = {"predict_us": lambda i: model.predict(rows[i]),
+             "jacobian_us": lambda i: model.predict_jacobian(rows[i]),
+             "update_float_us": lambda i: single.update(rows[i][0], floats[i]),
+             "update_array_us": lambda i: single_a.update(rows[i][0], arrays[i])}
+    if c_library is not None:
+        calls |= _c_library_calls(c_library, model, rows, arrays)
+    times = {name: np.inf for name in calls}
+    for _ in range(3):  # interleaved: a slower spell of the machine falls on every call alike
+        for name, f in calls.items():
+            times[name] = min(times[name], per_call(f))
     return {"n_rfs": model.n_rfs, "jacobian_rows_per_s": n_rows / t_jac, "predict_rows_per_s": n_rows / t_pred,
-            "predict_us": per_call(lambda i: model.predict(rows[i])),
-            "jacobian_us": per_call(lambda i: model.predict_jacobian(rows[i])),
-            "update_float_us": per_call(lambda i: single.update(rows[i][0], floats[i])),
-            "update_array_us": per_call(lambda i: single_a.update(rows[i][0], arrays[i]))}
+            **times}
+
+
+#: bytes reserved for the C library's ``LWPR_Model`` struct (a few hundred bytes of parameters and pointers)
+_C_MODEL_BYTES = 1 << 16
+
+
+def _c_library_calls(library, model, rows, arrays) -> dict:
+    """The C library's one-row calls through ctypes on the same model (our writer, its reader), by name.
+
+    Pointers are made once, before timing: the C library's best case.
+    """
+    import ctypes
+    import tempfile
+    from pathlib import Path
+
+    lib = ctypes.CDLL(str(library))
+    dp = ctypes.POINTER(ctypes.c_double)
+    lib.lwpr_predict.argtypes = [ctypes.c_void_p, dp, ctypes.c_double, dp, dp, dp]
+    lib.lwpr_predict_J.argtypes = [ctypes.c_void_p, dp, ctypes.c_double, dp, dp]
+    lib.lwpr_update.argtypes = [ctypes.c_void_p, dp, dp, dp, dp]
+    handles = []
+    for _ in range(2):  # one to predict from, one to learn
+        handle = ctypes.create_string_buffer(_C_MODEL_BYTES)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "model.bin"
+            model.save(path)
+            if lib.lwpr_read_binary(handle, str(path).encode()) != 1:
+                raise RuntimeError(f"{library}: lwpr_read_binary could not read the model we wrote")
+        handles.append(handle)
+    keep = [np.ascontiguousarray(r[0]) for r in rows] + list(arrays)
+    xs = [a.ctypes.data_as(dp) for a in keep[:len(rows)]]
+    ys = [a.ctypes.data_as(dp) for a in keep[len(rows):]]
+    out, J = np.zeros(1), np.zeros(model.n_in_)
+    out_p, J_p = out.ctypes.data_as(dp), J.ctypes.data_as(dp)
+    calls = {"c_predict_us": lambda i: lib.lwpr_predict(handles[0], xs[i], 0.001, out_p, None, None),
+             "c_jacobian_us": lambda i: lib.lwpr_predict_J(handles[0], xs[i], 0.001, out_p, J_p),
+             "c_update_us": lambda i: lib.lwpr_update(handles[1], xs[i], ys[i], out_p, None)}
+    for f in calls.values():
+        f.keeps = (keep, out, J, handles)  # the arrays and structs the pointers point into live as long as the calls
+    return calls
 
 
 def format_derivatives(r: dict) -> str:
@@ -415,4 +465,6 @@ def format_derivatives(r: dict) -> str:
             f"{r['predict_rows_per_s'] / 1e6:.2f}M rows/s "
             f"(ratio {r['predict_rows_per_s'] / r['jacobian_rows_per_s']:.2f}); "
             f"one row: predict {r['predict_us']:.2f} us, predict_jacobian {r['jacobian_us']:.2f} us, update "
-            f"{r['update_float_us']:.2f} us (float y), {r['update_array_us']:.2f} us (array y)")
+            f"{r['update_float_us']:.2f} us (float y), {r['update_array_us']:.2f} us (array y)"
+            + (f"; the C library through ctypes: predict {r['c_predict_us']:.2f} us, predict_J "
+               f"{r['c_jacobian_us']:.2f} us, update {r['c_update_us']:.2f} us" if "c_predict_us" in r else ""))

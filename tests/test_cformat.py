@@ -290,3 +290,26 @@ def test_one_row_jacobians_are_the_batchs():
         model.predict_jacobian(np.array([[np.inf, 0.0]]))
     model.update(X[0], -1.0)
     np.testing.assert_array_equal(model.predict_jacobian(X[:1])[1], model.predict_jacobian(X[:2])[1][:1])
+
+
+@pytest.mark.parametrize("learn", ["partial_fit", "fit", "update"])
+def test_the_one_row_paths_follow_every_way_of_learning(learn):
+    from lwprfq.datasets import cross_data
+
+    X, y = cross_data(300, seed=5)
+    model = LWPR(2, init_D=50.0, w_gen=0.2).fit(X[:100], y[:100])
+    for _ in range(2):  # builds both paths
+        model.predict(X[:1])
+        model.predict_jacobian(X[:1])
+    with pytest.raises(ValueError, match="contains NaN"):
+        model.predict(np.array([[0.0, np.nan]]))  # refused on the path, which stays
+    if learn == "update":
+        for i in range(100, 104):  # the first builds update's own fast path, the others take it
+            model.update(X[i], float(y[i]))
+            here, batch = X[i:i + 1], X[[i, 0]]  # where the update changed the fields
+            assert model.predict(here)[0] == model.predict(batch)[0]
+            assert (model.predict_jacobian(here)[1][0] == model.predict_jacobian(batch)[1][0]).all()
+    else:
+        getattr(model, learn)(X[100:], y[100:])
+    np.testing.assert_array_equal(model.predict(X[:1]), model.predict(X[:2])[:1])
+    np.testing.assert_array_equal(model.predict_jacobian(X[:1])[1], model.predict_jacobian(X[:2])[1][:1])

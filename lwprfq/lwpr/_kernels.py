@@ -1144,6 +1144,52 @@ def predict_mean(dims, X, start, cutoff, centre, metric, centre_t, diag_t, table
         out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0
 
 
+def pack_one_row(par, centre, metric, centre_t, diag_t, table) -> np.ndarray:
+    """What :func:`predict_mean` reads for one model state, in one float64 buffer (see :func:`predict_packed_row`).
+
+    A header (the number of fields, the length of ``par``), then the arrays
+    flattened in the order of the arguments.
+    """
+    head = np.array([centre.shape[0], par.shape[0]], dtype=np.float64)
+    return np.concatenate([head, par, centre.ravel(), metric.ravel(), centre_t.ravel(), diag_t.ravel(),
+                           table.ravel()])
+
+
+@inline
+def unpack_one_row(buf, n_in):
+    """The views of ``buf`` that :func:`pack_one_row` packed: par, centre, metric, centre_t, diag_t, table."""
+    n = int(buf[0])
+    at = 2 + int(buf[1])
+    par = buf[2:at]
+    centre = buf[at:at + n * n_in].reshape((n, n_in))
+    at += n * n_in
+    metric = buf[at:at + n * n_in * n_in].reshape((n, n_in, n_in))
+    at += n * n_in * n_in
+    centre_t = buf[at:at + n_in * n].reshape((n_in, n))
+    at += n_in * n
+    diag_t = buf[at:at + n_in * n].reshape((n_in, n))
+    at += n_in * n
+    table = buf[at:at + n * (4 * n_in + 1)].reshape((n, 4 * n_in + 1))
+    return par, centre, metric, centre_t, diag_t, table
+
+
+@jit
+def predict_packed_row(dims, X, cutoff, buf, out):
+    """:func:`predict_mean` on the one row of ``X`` from a packed buffer; False (nothing written) if it is not finite.
+
+    A controller's query, one row per control step: numba unboxes every
+    array argument on each call, so five arguments instead of eleven, and
+    the finiteness check done here rather than in Python, are what make the
+    call cost less than the C library's through ctypes.
+    """
+    for i in range(len(dims)):
+        if not np.isfinite(X[0, i]):
+            return False
+    par, centre, metric, centre_t, diag_t, table = unpack_one_row(buf, len(dims))
+    predict_mean(dims, X, 0, cutoff, centre, metric, centre_t, diag_t, table, par, out)
+    return True
+
+
 @jit
 def _predict_with_conf(dims, X, cutoff, keep, centre, metric, centre_t, diag_t, table,
                        pvec, proj, scal, nreg, par, out, conf):

@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _kernels as K
 from . import _layout as L
 
 
@@ -210,18 +211,17 @@ def all_fields(store, n_in: int) -> tuple:
 def jacobian_row(X, cutoff, bisquare, centre, metric, table, J):  # pragma: no cover - compiled
     """The prediction (returned) and its Jacobian (into ``J[0]``) at the one normalised row of ``X``.
 
-    The one-row path of ``predict_jacobian``: the arithmetic of
-    :func:`derivative_rows` without bounds or Hessian, on the arrays
-    ``predict`` already gathers (``table``: beta0, then the pairs (slope_i,
-    mean_i)), so that a controller's call unboxes seven arguments.
+    The one-row path of ``predict_jacobian`` (through :func:`jacobian_one`):
+    the arithmetic of :func:`derivative_rows` without bounds or Hessian, on
+    the arrays ``predict`` already gathers (``table``: beta0, then the pairs
+    (slope_i, mean_i)).
     """
     n_in = X.shape[1]
     q_cut = (4.0 * (1.0 - np.sqrt(cutoff)) if bisquare else -2.0 * np.log(cutoff)) * (1.0 + 1e-9) + 1e-12
     W = 0.0
     Nsum = 0.0
-    dW = np.zeros(n_in)
-    dN = np.zeros(n_in)
-    Dx = np.empty(n_in)
+    work = np.zeros(3 * n_in)  # dW, dN, then D (x - c): one allocation, as the call is a controller's
+    dW, dN, Dx = work[:n_in], work[n_in:2 * n_in], work[2 * n_in:]
     for t in range(centre.shape[0]):
         q = 0.0
         for i in range(n_in):
@@ -259,3 +259,18 @@ def jacobian_row(X, cutoff, bisquare, centre, metric, table, J):  # pragma: no c
     for i in range(n_in):
         J[0, i] = 0.0
     return 0.0
+
+
+@njit(cache=True, nogil=True)
+def jacobian_one(X, cutoff, buf, J):  # pragma: no cover - compiled
+    """:func:`jacobian_row` from the buffer of predict's one-row path (``pack_one_row``); NaN if X is not finite.
+
+    Four arguments to unbox instead of seven, and the finiteness check here
+    rather than in Python: a controller's call.
+    """
+    n_in = X.shape[1]
+    for i in range(n_in):
+        if not np.isfinite(X[0, i]):
+            return np.nan
+    par, centre, metric, _, _, table = K.unpack_one_row(buf, n_in)
+    return jacobian_row(X, cutoff, par[L.KERNEL] == L.BISQUARE, centre, metric, table, J)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import inspect
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,10 +11,11 @@ from .._validation import as_float_array, as_generator, check_number
 from ..exceptions import not_fitted
 from . import _kernels as K
 from . import _layout as L
+from .derivatives import jacobian_one
 
 _KERNELS = {"gaussian": L.GAUSSIAN, "bisquare": L.BISQUARE}
 _FLOAT64 = np.dtype(np.float64)
-_isfinite = math.isfinite
+_STATE_NAMES = frozenset({"stores_", "n_data_", "n_in_", "n_out_"})
 _FLOAT_TYPES = (float, np.float64)
 
 
@@ -238,11 +238,13 @@ class LWPR:
         return self
 
     def __setattr__(self, name, value):
-        # a changed parameter is validated again before it is used
+        # a changed parameter is validated again before it is used; the one-row paths of predict and
+        # predict_jacobian hold the fields as they were, so they go when a parameter, the fields or n_data_
+        # change (every way of learning adds to n_data_)
         if name in _PARAM_NAMES:
             self.__dict__.pop("_checked", None)
+        if name in _PARAM_NAMES or name in _STATE_NAMES:
             self.__dict__.pop("_one_row", None)
-            self.__dict__.pop("_one_row_J", None)
         object.__setattr__(self, name, value)
 
     def __repr__(self) -> str:
@@ -502,7 +504,6 @@ class LWPR:
         state = dict(self.__dict__)
         state.pop("_checked", None)
         state.pop("_one_row", None)
-        state.pop("_one_row_J", None)
         return state
 
     def __setstate__(self, state):
@@ -551,7 +552,10 @@ class LWPR:
             # on either failure the general path below redoes the call and says why
             status, yp = K.update_single(call.dims, x, y, *call.args)
             if status == 0:
-                self.__dict__["n_data_"] += 1  # not a parameter: skips __setattr__
+                state = self.__dict__  # skips __setattr__, but does what it does for n_data_:
+                state["n_data_"] += 1
+                if "_one_row" in state:  # the one-row paths hold the old fields
+                    del state["_one_row"]
                 return yp
         return self._update(x, y)
 
@@ -715,14 +719,14 @@ class LWPR:
         """
         # A controller's query, one row per control step: a float64 row of a model with one output and unit
         # normalisation goes straight to the compiled scan, its arguments built once per model state.
+        # (The path is dropped whenever a parameter, the fields or n_data_ change: see __setattr__.)
         one = self.__dict__.get("_one_row")
         if (one is not None and not return_conf and type(X) is np.ndarray and X.dtype is _FLOAT64
-                and X.shape == one[1] and type(cutoff) is float and 0.0 <= cutoff < 1.0
-                and one[0] == (id(self.stores_), self.n_data_) and X.flags.c_contiguous
-                and all(map(_isfinite, X[0].tolist()))):
+                and X.shape == one[0] and type(cutoff) is float and 0.0 <= cutoff < 1.0 and X.flags.c_contiguous):
             out = np.empty(1)
-            K.predict_mean(one[2], X, 0, cutoff, *one[3], out)
-            return out
+            if K.predict_packed_row(one[1], X, cutoff, one[2], out):
+                return out
+            # a row that is not finite: the general path below says so
         self._require_fitted()
         X = self._check_X(X)
         cutoff = check_number(cutoff, "cutoff", low=0.0, high=1.0, high_open=True)
@@ -731,13 +735,17 @@ class LWPR:
         return self._predict_checked(X, return_conf, cutoff)
 
     def _prepare_one_row(self) -> None:
-        """Build (or refresh) the one-row path of :meth:`predict` for the model's current state."""
+        """Build the one-row paths of :meth:`predict` and :meth:`predict_jacobian` for the model's current state.
+
+        One buffer serves both (:func:`~lwprfq.lwpr._kernels.pack_one_row`);
+        it goes when a parameter, the fields or ``n_data_`` change.
+        """
         checked = self._ensure_checked()
         if self.n_out_ != 1 or not checked["unit_norm"] or type(self) is not LWPR:
             return
         keep, centre, metric, centre_t, diag_t, _, _, _, table = self._gathered()[0]
-        args = (centre, metric, centre_t, diag_t, table, checked["par"])
-        self.__dict__["_one_row"] = ((id(self.stores_), self.n_data_), (1, self.n_in_), checked["dims"], args)
+        buf = K.pack_one_row(checked["par"], centre, metric, centre_t, diag_t, table)
+        self.__dict__["_one_row"] = ((1, self.n_in_), checked["dims"], buf)
 
     def _predict_checked(self, X, return_conf: bool = False, cutoff: float = 0.001):
         """:meth:`predict` on ``X`` its caller has validated: finite float64, shape (n, n_in_).
@@ -793,31 +801,20 @@ class LWPR:
             them and their Jacobian, shaped as y and J (see
             :mod:`lwprfq.lwpr.derivatives` for the value at a bound of 0).
         """
-        one = self.__dict__.get("_one_row_J")
+        one = self.__dict__.get("_one_row")
         if (one is not None and not return_conf and type(X) is np.ndarray and X.dtype is _FLOAT64
-                and X.shape == one[1] and type(cutoff) is float and 0.0 <= cutoff < 1.0
-                and one[0] == (id(self.stores_), self.n_data_) and X.flags.c_contiguous
-                and all(map(_isfinite, X[0].tolist()))):
+                and X.shape == one[0] and type(cutoff) is float and 0.0 <= cutoff < 1.0 and X.flags.c_contiguous):
             # a controller's query: one row of a one-output, unit-normalised model, straight to the kernel
-            J = np.empty(one[1])
-            y = np.empty(1)
-            y[0] = one[2](X, cutoff, *one[3], J)
-            return y, J
+            J = np.empty(one[0])
+            value = jacobian_one(X, cutoff, one[2], J)
+            if value == value:  # NaN: a row that is not finite, which the general path below reports
+                y = np.empty(1)  # (and a setitem costs half of np.array([value]))
+                y[0] = value
+                return y, J
         y, J, conf, Jconf, _ = self._derivatives(X, cutoff, return_conf, False)
         if np.shape(X)[0] == 1 and not return_conf:
-            self._prepare_one_row_jacobian()
+            self._prepare_one_row()
         return (y, J, conf, Jconf) if return_conf else (y, J)
-
-    def _prepare_one_row_jacobian(self) -> None:
-        """Build the one-row path of :meth:`predict_jacobian` for the model's current state (after a general call)."""
-        from .derivatives import jacobian_row
-
-        checked = self._ensure_checked()
-        if self.n_out_ != 1 or not checked["unit_norm"] or type(self) is not LWPR:
-            return
-        _, centre, metric, *_, table = self._gathered()[0]
-        args = (self.kernel == "bisquare", centre, metric, table)
-        self.__dict__["_one_row_J"] = ((id(self.stores_), self.n_data_), (1, self.n_in_), jacobian_row, args)
 
     def predict_hessian(self, X, cutoff: float = 0.001):
         """Predict every row of X with the Jacobian and Hessian of the prediction, as ``lwpr_predict_JH``.
