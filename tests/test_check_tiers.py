@@ -3,7 +3,7 @@
 ``test_the_check_tier_recomputes_its_records_bit_for_bit`` is the one test
 that recomputes committed records: the quick tier (``reproduce --check
 --quick``, a few minutes), or every record with ``LWPRFQ_FULL_CHECK=1``
-(about 65 minutes on 2 workers), as ``.ci/run`` documents.
+(about 83 minutes on 2 workers), as ``.ci/run`` documents.
 """
 
 from __future__ import annotations
@@ -136,11 +136,16 @@ def test_missing_optional_parts_are_named_with_their_records_and_install(monkeyp
     monkeypatch.setattr(experiments, "find_spec", lambda name: None)
     trees = len(list(DEFAULT_RESULTS.glob("*/*method=trees*/run_*.json")))
     gym = sum(len(list((DEFAULT_RESULTS / name).glob("*/run_*.json"))) for name in ("acrobot", "mountain_car_versions"))
-    sklearn_line, gym_line = left_out()
+    robots = sum(len(list((DEFAULT_RESULTS / name).glob("*/run_*.json"))) for name in ("robots", "robots_d"))
+    sklearn_line, gym_line, mujoco_line = left_out()
     assert f"the tree-based baselines, {trees} record(s) (" in sklearn_line and "table1_baselines 30" in sklearn_line
     assert sklearn_line.endswith("pip install scikit-learn")
     assert gym_line.startswith(f"left out: acrobot, mountain_car_versions, {gym} record(s)")
     assert gym_line.endswith("pip install gymnasium")
+    assert robots > 0 and mujoco_line == (f"left out: robots, robots_d, {robots} record(s), since MuJoCo is not "
+                                          'installed: pip install "lwprfq[mujoco]"')
+    monkeypatch.setattr(experiments, "find_spec", lambda name: None if name == "mujoco" else object())
+    assert left_out()[1:] == [mujoco_line]  # gymnasium without MuJoCo
 
 
 def test_missing_records_are_refused_by_name_where_they_must_exist(tmp_path, monkeypatch):

@@ -100,7 +100,7 @@ def test_the_private_name_check_catches_what_it_should(tmp_path, monkeypatch):
 
 #: the modules whose docstrings carry Examples, run as doctests
 DOCTESTED = ["lwprfq.lwpr.model", "lwprfq.fitted_q", "lwprfq.envs.mountain_car", "lwprfq.envs.pendulum",
-             "lwprfq.envs.product", "lwprfq.datasets", "lwprfq.arm"]
+             "lwprfq.envs.product", "lwprfq.datasets", "lwprfq.arm", "lwprfq.wrappers"]
 
 
 @pytest.mark.parametrize("name", DOCTESTED)

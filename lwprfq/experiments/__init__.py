@@ -4,7 +4,7 @@ from collections import Counter
 from importlib.util import find_spec
 from pathlib import Path
 
-from . import baselines, beyond, sensitivity
+from . import baselines, beyond, robots, sensitivity
 from .paper import d_heuristic, mountain_car, table1, table2
 from .records import DEFAULT_RESULTS
 from .relevance import relevance_learning_D
@@ -26,17 +26,21 @@ EXPERIMENTS = {
 }
 #: experiments that need gymnasium (a dependency; absent only from an install without its dependencies)
 GYMNASIUM_EXPERIMENTS = {"acrobot": beyond.acrobot, "mountain_car_versions": beyond.mountain_car_versions}
+#: experiments that need MuJoCo (the ``mujoco`` extra)
+MUJOCO_EXPERIMENTS = {"robots": robots.robots, "robots_d": robots.robots_d}
 if find_spec("gymnasium") is not None:
     EXPERIMENTS |= GYMNASIUM_EXPERIMENTS
+    if find_spec("mujoco") is not None:
+        EXPERIMENTS |= MUJOCO_EXPERIMENTS
 
 
 def left_out(results_dir=None) -> list[str]:
     """What this environment cannot run, one line each: the parts missing, the records they leave out, the fix.
 
-    Empty when scikit-learn and gymnasium are installed (both are
-    dependencies of lwprfq, so only an install without its dependencies
-    lacks them).  The counts are of the records in ``results_dir``
-    (default the committed ones).
+    Empty when scikit-learn, gymnasium and MuJoCo are installed (the first
+    two are dependencies of lwprfq, MuJoCo comes with the ``mujoco``
+    extra).  The counts are of the records in ``results_dir`` (default the
+    committed ones).
     """
     from ..baselines import trees_available
 
@@ -53,6 +57,10 @@ def left_out(results_dir=None) -> list[str]:
         n = sum(len(list((root / name).glob("*/run_*.json"))) for name in set(names))
         lines.append(f"left out: {', '.join(GYMNASIUM_EXPERIMENTS)}, {n} record(s), since gymnasium is not "
                      "installed: pip install gymnasium")
+    if find_spec("gymnasium") is None or find_spec("mujoco") is None:
+        n = sum(len(list((root / name).glob("*/run_*.json"))) for name in MUJOCO_EXPERIMENTS)
+        lines.append(f"left out: {', '.join(MUJOCO_EXPERIMENTS)}, {n} record(s), since MuJoCo is not "
+                     'installed: pip install "lwprfq[mujoco]"')
     return lines
 
 
@@ -81,6 +89,6 @@ def experiment_groups(names) -> list:
     return [g for name in names for g in EXPERIMENTS[name].groups()]
 
 
-__all__ = ["EXPERIMENTS", "GYMNASIUM_EXPERIMENTS", "baselines", "beyond", "d_heuristic", "experiment_groups",
-           "left_out", "mountain_car", "relevance_learning_D", "run_experiments", "run_groups", "run_tasks",
-           "seed_sequence", "sensitivity", "setting_key", "table1", "table2"]
+__all__ = ["EXPERIMENTS", "GYMNASIUM_EXPERIMENTS", "MUJOCO_EXPERIMENTS", "baselines", "beyond", "d_heuristic",
+           "experiment_groups", "left_out", "mountain_car", "relevance_learning_D", "robots", "run_experiments",
+           "run_groups", "run_tasks", "seed_sequence", "sensitivity", "setting_key", "table1", "table2"]

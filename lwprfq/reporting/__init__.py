@@ -11,6 +11,7 @@ has one per experiment:
 - :mod:`.relevance`: the share of each input in Table II's models;
 - :mod:`.sensitivity`: what the paper leaves open, measured (notebook 05);
 - :mod:`.beyond`: gymnasium's problems (notebook 06);
+- :mod:`.robots`: MuJoCo's pendulums with redundant inputs (notebook 07);
 - :mod:`.claims`: the claims ledger;
 - :mod:`.fields`: receptive fields drawn (notebook 00);
 - :mod:`.files`: the writer of ``paper_figures/`` and the README's results.
@@ -44,6 +45,7 @@ from .paper import (
                         table2_rows,
 )
 from .relevance import input_names, plot_relevance, pooled, relevance_rows
+from .robots import d_sweep_rows, plot_robot_noise, plot_robot_relevance, robot_rows
 from .sensitivity import (
                         bellman_rows,
                         best_d,
@@ -59,11 +61,12 @@ from .sensitivity import (
 
 __all__ = [
     "FIGURES", "METHOD_NAMES", "PAPER_TABLE1", "PAPER_TABLE2", "VARIANT_NAMES", "VERDICTS", "acrobot_rows",
-    "bellman_rows", "best_d", "convergence_rows", "csv_text", "group_by", "heuristic_rows", "input_names", "ledger",
-    "markdown", "mean_columns", "method_of", "mountain_car_comparison", "mountain_car_rows",
+    "bellman_rows", "best_d", "convergence_rows", "csv_text", "d_sweep_rows", "group_by", "heuristic_rows",
+    "input_names", "ledger", "markdown", "mean_columns", "method_of", "mountain_car_comparison", "mountain_car_rows",
     "mountain_car_versions_rows", "plot_bellman", "plot_convergence", "plot_heuristic", "plot_mountain_car",
-    "plot_mountain_car_comparison", "plot_receptive_fields", "plot_relevance", "plot_table1_by_d", "pooled",
-    "readme_block", "relevance_rows", "rf_ellipse", "success_columns", "table1_by_d", "table1_by_penalty",
+    "plot_mountain_car_comparison", "plot_receptive_fields", "plot_relevance", "plot_robot_noise",
+    "plot_robot_relevance", "plot_table1_by_d", "pooled",
+    "readme_block", "relevance_rows", "rf_ellipse", "robot_rows", "success_columns", "table1_by_d", "table1_by_penalty",
     "table1_by_starts", "table1_comparison", "table2_comparison", "table2_rows", "table1_rows",
     "table2_sensitivity_rows", "update_readme", "use_style", "write_all",
 ]

@@ -16,6 +16,7 @@ from scipy import stats as sps
 
 from ..experiments.paper import TABLE1_MAX_STEPS
 from ..experiments.records import load_records
+from ..experiments.robots import LWPR_METHODS, ROBOT_INPUTS
 from ..stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
 from .paper import PAPER_TABLE1, heuristic_rows, mountain_car_rows, table1_rows, table2_rows
 from .relevance import pooled, relevance_rows
@@ -25,7 +26,7 @@ VERDICTS = ("holds", "holds in part", "does not hold", "not comparable")
 ALPHA = 0.05  #: the level of every test behind a verdict
 NB = {1: "notebooks/01_table1_inverted_pendulum.ipynb", 2: "notebooks/02_mountain_car_figures.ipynb",
       3: "notebooks/03_table2_noisy_pendulum.ipynb", 4: "notebooks/04_d_initialisation_heuristic.ipynb",
-      5: "notebooks/05_sensitivity.ipynb"}
+      5: "notebooks/05_sensitivity.ipynb", 7: "notebooks/07_robots.ipynb"}
 
 
 def _row(claim, section, paper, ours, verdict, condition, evidence) -> dict:
@@ -271,6 +272,59 @@ def heuristic_claim(pendulum, mountain_car, grid) -> dict:
                 "the paper gives no number to compare; the heuristic against the d grid is in notebook 04", NB[4])
 
 
+def _not_below(ours, theirs) -> tuple[bool, float]:
+    """Ours not significantly below theirs: a one-sided Mann-Whitney U test at ALPHA, and its p."""
+    p = float(sps.mannwhitneyu(ours, theirs, alternative="less").pvalue)
+    return bool(p >= ALPHA), p
+
+
+def robots_claim(records) -> dict:
+    """'Promising on more complex problems with redundant dimensions', on MuJoCo's pendulums (notebook 07).
+
+    The LWPR variant that balances longest on the pendulum with the most noise inputs, at the largest data
+    size, is held to four tests: (1) its fields' PLS directions favour the robot's own inputs (the t interval
+    over runs of their share lies above the share of inputs treated alike); (2) the noise costs it no
+    significant balancing time against the noiseless pendulum; (3) it balances no shorter than the trees there;
+    (4) on the double pendulum the best LWPR variant balances no shorter than the trees.  (2) to (4) are
+    one-sided Mann-Whitney U tests at ALPHA over runs.  Holds if all four pass, does not hold if none does.
+    """
+    def times(robot, k, method, size):
+        return [r["result"]["mean_length"] for r in records if r["setting"]["robot"] == robot
+                and r["setting"]["n_noise"] == k and r["setting"]["method"] == method
+                and r["setting"]["n_trajectories"] == size]
+
+    pend = [r for r in records if r["setting"]["robot"] == "pendulum"]
+    double = [r for r in records if r["setting"]["robot"] == "double_pendulum"]
+    if not pend or not double:
+        return None
+    size, k = max(r["setting"]["n_trajectories"] for r in pend), max(r["setting"]["n_noise"] for r in pend)
+    best = max(LWPR_METHODS, key=lambda m: np.mean(times("pendulum", k, m, size) or [-1]))
+    runs = [r for r in pend if r["setting"]["n_noise"] == k and r["setting"]["method"] == best
+            and r["setting"]["n_trajectories"] == size]
+    shares = [pooled([r], "directions")[2][:ROBOT_INPUTS["pendulum"]].sum() for r in runs]
+    share_ci, uniform = mean_interval(shares, bounds=(0, 1)), ROBOT_INPUTS["pendulum"] / (ROBOT_INPUTS["pendulum"] + k)
+    ours = times("pendulum", k, best, size)
+    robust, p_noise = _not_below(ours, times("pendulum", 0, best, size))
+    beside, p_trees = _not_below(ours, times("pendulum", k, "trees", size))
+    d_size = max(r["setting"]["n_trajectories"] for r in double)
+    d_best = max(LWPR_METHODS, key=lambda m: np.mean(times("double_pendulum", 0, m, d_size) or [-1]))
+    d_ours, d_trees = times("double_pendulum", 0, d_best, d_size), times("double_pendulum", 0, "trees", d_size)
+    d_beside, p_double = _not_below(d_ours, d_trees)
+    checks = [share_ci[0] > uniform, robust, beside, d_beside]
+    ours_text = (f"pendulum + {k} noise, {size} episodes, {best}: {number_text(np.mean(ours))} "
+                 f"{interval_text(*mean_interval(ours, bounds=(0, 1000)))} steps of 1000 (trees "
+                 f"{number_text(np.mean(times('pendulum', k, 'trees', size)))}); double pendulum, {d_best}: "
+                 f"{number_text(np.mean(d_ours))} (trees {number_text(np.mean(d_trees))})")
+    cond = (f"(1) share of the robot's inputs in the PLS directions {number_text(float(np.mean(shares)))} "
+            f"{interval_text(*share_ci)} against {number_text(uniform)} if treated alike: "
+            f"{'above' if checks[0] else 'not above'}; (2) against no noise p = {number_text(p_noise, 2)}; "
+            f"(3) against the trees p = {number_text(p_trees, 2)}; (4) double pendulum against the trees "
+            f"p = {number_text(p_double, 2)} (one-sided Mann-Whitney U at {ALPHA}; a test passes when ours is not "
+            f"significantly shorter); {sum(checks)} of 4 pass")
+    return _row("promising on more complex problems with redundant dimensions (robots)", "VII", "not measured "
+                "(the conclusion's outlook)", ours_text, _by_count(sum(checks), len(checks)), cond, NB[7])
+
+
 def ledger(results_dir=None) -> list[dict]:
     """Every row whose records are present, in the paper's order."""
     load = lambda name: load_records(name, results_dir)  # noqa: E731
@@ -293,4 +347,6 @@ def ledger(results_dir=None) -> list[dict]:
     heur = [load("d_heuristic_pendulum"), load("d_heuristic_mountain_car") + load("d_heuristic_mountain_car_learning")]
     if all(heur) and mc_c:
         rows.append(heuristic_claim(heur[0], heur[1], mc_c))
+    if load("robots"):
+        rows.append(robots_claim(load("robots")))
     return [r for r in rows if r is not None]  # a claim whose records are incomplete is left out

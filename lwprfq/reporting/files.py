@@ -10,7 +10,7 @@ import functools
 from pathlib import Path
 
 from ..experiments.records import load_records
-from . import baselines, paper, relevance, sensitivity
+from . import baselines, paper, relevance, robots, sensitivity
 from .beyond import acrobot_rows, mountain_car_versions_rows
 from .claims import ledger
 from .common import csv_text, markdown, use_style
@@ -78,6 +78,7 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         save_table("acrobot", acrobot_rows(acro))
     if versions:
         save_table("mountain_car_versions", mountain_car_versions_rows(versions))
+    robots.write_robots(load, save_table, save_figure)
     for name, (experiment, parameter, criterion, title) in paper.FIGURES.items():
         records = load_records(experiment, results_dir)
         if not records:
@@ -118,7 +119,7 @@ def readme_block(results_dir=None) -> str:
                   ""]
     load = cached_loader(results_dir)
     parts += baselines.readme_lines(load) + relevance.readme_lines(load)
-    parts += _sensitivity_lines(results_dir) + _beyond_lines(results_dir)
+    parts += _sensitivity_lines(results_dir) + _beyond_lines(results_dir) + robots.readme_lines(load)
     figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in paper.FIGURES.items()
             if load_records(paper.FIGURES[name][0], results_dir)]
     if load_records("d_heuristic_pendulum", results_dir):

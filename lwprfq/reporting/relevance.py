@@ -39,10 +39,15 @@ def input_names(n_in: int) -> list[str]:
 
 def pooled(records, which: str = "directions"):
     """All fields of all actions and runs: shares (K, n_in), data (K,), and their data-weighted mean (n_in,)."""
-    parts = [(np.asarray(a[which], dtype=float).reshape(-1, 2 + r["setting"]["n_noise"]),
+    parts = [(np.asarray(a[which], dtype=float).reshape(-1, _n_inputs(r)),
               np.asarray(a["n_data"], dtype=float)) for r in records for a in r["result"]["relevance"]]
     shares, weights = np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
     return shares, weights, weights @ shares / weights.sum()
+
+
+def _n_inputs(record) -> int:
+    """The inputs of a record's models: the robots' records say so; Table II's have the pendulum's 2 and the noise."""
+    return record["result"].get("n_inputs", 2 + record["setting"]["n_noise"])
 
 
 def plot_relevance(records, which: str = "directions", axes=None, title: str = ""):

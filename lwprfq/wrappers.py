@@ -1,0 +1,120 @@
+"""Gymnasium wrappers that make a continuous-control robot a problem for Fitted-Q with LWPR.
+
+- :class:`DiscreteActions`: ``Discrete(m)`` onto m chosen values of a 1-D
+  ``Box`` action, so that ``FittedQ`` (one regressor per action) and
+  :mod:`lwprfq.gym` work on MuJoCo's balancing tasks unchanged.
+- :class:`NoiseInputs`: k irrelevant observations appended, uniform in
+  [-1, 1] and redrawn every step -- the paper's noise problems of Table II,
+  put beside a robot's own inputs.
+
+:func:`make_robot` builds both around a registered environment, e.g.
+``make_robot("InvertedPendulum-v5", (-3, 0, 3), n_noise=2)``.
+
+gymnasium's own ``DiscretizeAction`` spaces its values evenly inside the
+bounds (bin centres: -2, 0, 2 on [-3, 3]); here the values are chosen, so
+that the set can hold the bounds themselves and zero, as the paper's
+pendulum's forces {-50, 0, +50} N do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as exc:  # pragma: no cover - exercised only without gymnasium
+    raise ImportError("lwprfq.wrappers needs gymnasium: pip install gymnasium (a dependency of lwprfq)") from exc
+
+from ._validation import check_number
+
+__all__ = ["DiscreteActions", "NoiseInputs", "make_robot"]
+
+
+class DiscreteActions(gymnasium.ActionWrapper, gymnasium.utils.RecordConstructorArgs):
+    """Action ``i`` of ``Discrete(len(levels))`` applies ``levels[i]`` to a 1-D ``Box`` action.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        An environment whose action space is a ``Box`` of shape ``(1,)``;
+        any other space is refused with a ``ValueError`` (a multi-joint
+        robot needs a product of levels, which is not built here).
+    levels : sequence of float
+        At least two distinct, finite values inside the ``Box``'s bounds.
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> env = DiscreteActions(gymnasium.make("InvertedPendulum-v5"), (-3.0, 0.0, 3.0))
+    >>> env.action_space, env.action(2)
+    (Discrete(3), array([3.], dtype=float32))
+    """
+
+    def __init__(self, env, levels):
+        gymnasium.utils.RecordConstructorArgs.__init__(self, levels=levels)
+        gymnasium.ActionWrapper.__init__(self, env)
+        space = env.action_space
+        if not isinstance(space, spaces.Box) or space.shape != (1,):
+            raise ValueError(f"DiscreteActions needs a Box action space of shape (1,), got {space}: "
+                             "one force or torque, as in InvertedPendulum-v5 or InvertedDoublePendulum-v5")
+        values = np.asarray(levels, dtype=np.float64)
+        if values.ndim != 1 or values.size < 2:
+            raise ValueError(f"levels must be a sequence of at least two values, got {levels!r}")
+        if not np.isfinite(values).all():
+            raise ValueError(f"levels must be finite, got {levels!r}")
+        if np.unique(values).size != values.size:
+            raise ValueError(f"levels must be distinct, got {levels!r}")
+        if (values < space.low[0]).any() or (values > space.high[0]).any():
+            raise ValueError(f"levels {levels!r} lie outside the action bounds [{space.low[0]}, {space.high[0]}]")
+        self.levels = values
+        self._actions = values.astype(space.dtype)[:, None]
+        self.action_space = spaces.Discrete(values.size)
+
+    def action(self, action):
+        if not self.action_space.contains(action):
+            raise ValueError(f"action {action!r} is not in {self.action_space}")
+        return self._actions[int(action)].copy()
+
+
+class NoiseInputs(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstructorArgs):
+    """``n_noise`` irrelevant inputs appended to the observation, uniform in [-1, 1], redrawn every step.
+
+    The draws come from the wrapped environment's own generator
+    (``np_random``), after the environment has drawn its own start, so that
+    ``reset(seed=s)`` fixes them and the robot starts in the same state
+    whatever ``n_noise`` is.  The noise never enters the dynamics or the
+    reward: any weight a learner gives it is learnt from chance.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        An environment with a 1-D ``Box`` observation space.
+    n_noise : int
+        The number of inputs appended (0 leaves the observation as it is).
+    """
+
+    def __init__(self, env, n_noise: int):
+        gymnasium.utils.RecordConstructorArgs.__init__(self, n_noise=n_noise)
+        gymnasium.ObservationWrapper.__init__(self, env)
+        self.n_noise = check_number(n_noise, "n_noise", low=0, integer=True)
+        space = env.observation_space
+        if not isinstance(space, spaces.Box) or len(space.shape) != 1:
+            raise ValueError(f"NoiseInputs needs a 1-D Box observation space, got {space}")
+        ones = np.ones(self.n_noise, dtype=space.dtype)
+        self.observation_space = spaces.Box(np.concatenate([space.low, -ones]), np.concatenate([space.high, ones]),
+                                            dtype=space.dtype)
+
+    def observation(self, observation):
+        noise = self.np_random.uniform(-1.0, 1.0, self.n_noise)
+        return np.concatenate([observation, noise.astype(observation.dtype)])
+
+
+def make_robot(env_id: str, levels, n_noise: int = 0, **kwargs):
+    """``gymnasium.make(env_id, **kwargs)`` with discrete ``levels`` of its force and ``n_noise`` noise inputs.
+
+    The environment keeps its own time limit and reward; a factory for
+    :func:`lwprfq.gym.evaluate_policy` is ``functools.partial(make_robot,
+    env_id, levels, n_noise)``.
+    """
+    return NoiseInputs(DiscreteActions(gymnasium.make(env_id, **kwargs), levels), n_noise)
