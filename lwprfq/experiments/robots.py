@@ -31,9 +31,8 @@ import functools
 
 import numpy as np
 
-from ..fitted_q import FittedQ, OnlineFittedQ
-from ..regressors import LWPRRegressor
-from .paper import n_rfs, relevance_record
+from ..fitted_q import FittedQ
+from .paper import make_learner, n_rfs, relevance_record
 from .runner import Group, experiment
 
 ROBOTS = {"pendulum": "InvertedPendulum-v5", "double_pendulum": "InvertedDoublePendulum-v5"}
@@ -96,12 +95,8 @@ def lspi_features(states: np.ndarray):
 
 def make_robot_learner(method: str, data, rng: np.random.Generator, d: float = ROBOT_D):
     """One of :data:`METHODS` with the protocol's settings, for the transitions ``data``."""
-    if method == "constant_D":
-        return FittedQ(LWPRRegressor(d=d), gamma=GAMMA, max_iterations=ITERATIONS)
-    if method == "learning_D":
-        return FittedQ(LWPRRegressor(d=d, update_D=True, penalty=PENALTY), gamma=GAMMA, max_iterations=ITERATIONS)
-    if method == "online":
-        return OnlineFittedQ(LWPRRegressor(d=d), gamma=GAMMA, max_iterations=ITERATIONS)
+    if method in LWPR_METHODS:  # the paper's three variants
+        return make_learner(method, d, PENALTY, ITERATIONS, GAMMA)
     from ..baselines import LSPI, ExtraTrees, require_sklearn
 
     if method == "trees":
