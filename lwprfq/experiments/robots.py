@@ -163,8 +163,9 @@ def robots(robots=tuple(ROBOTS), methods=METHODS, sizes=SIZES, n_runs=RUNS):
     """The five methods on each robot, noise count and data size, all on the same random episodes."""
     settings = tuple({"robot": robot, "n_noise": k, "method": m, "n_trajectories": n}
                      for robot in robots for k in NOISE[robot] for m in _runnable(methods) for n in sizes)
-    return [Group("robots", run_robot, settings, n_runs, _robot_seed, robots_protocol(),
-                  kinds=("robot", "n_noise", "method"))]  # the quick tier: every method on every problem
+    # the quick tier recomputes every method on each robot (without noise: NoiseInputs' draws are tested apart,
+    # and 4 noise inputs would add a compilation of LWPR's kernels for 8 inputs to CI's cold cache)
+    return [Group("robots", run_robot, settings, n_runs, _robot_seed, robots_protocol(), kinds=("robot", "method"))]
 
 
 @experiment
