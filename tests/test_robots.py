@@ -148,6 +148,11 @@ def test_the_committed_records_cover_every_robot_method_noise_and_size(committed
     lwpr = [r for r in rows if r["method"] in robots.LWPR_METHODS]
     assert all(0 < r["real_share"] <= 1 + 1e-3 and r["rfs_per_action"] > 0 for r in lwpr)  # recorded to 4 decimals
     assert all(r["real_share"] is None for r in rows if r["method"] not in robots.LWPR_METHODS)
+    shares = report.input_shares(committed)
+    assert len(shares) == 3 * len(robots.NOISE["pendulum"])
+    for row in shares:
+        values = [v for key, v in row.items() if key not in ("n_noise", "method")]
+        assert len(values) == 4 + row["n_noise"] and sum(values) == pytest.approx(1.0, abs=1e-3)
 
 
 def test_the_ledger_row_follows_its_rule(committed):

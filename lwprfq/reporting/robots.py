@@ -29,6 +29,30 @@ def real_share(records) -> float:
     return float(mean[:ROBOT_INPUTS[robot]].sum())
 
 
+#: the names of each robot's own inputs, in gymnasium's order
+INPUT_NAMES = {"pendulum": ["cart", "angle", "cart_speed", "angle_speed"],
+               "double_pendulum": ["cart", "sin_1", "sin_2", "cos_1", "cos_2", "cart_speed", "speed_1", "speed_2",
+                                   "constraint"]}
+
+
+def input_shares(records, robot: str = "pendulum", n_trajectories: int | None = None) -> list[dict]:
+    """Per noise count and LWPR method, each input's share in the fields' PLS directions (pooled, data-weighted).
+
+    The robot's Table II read input by input, as notebook 03 reads Table II's: the robot's own inputs by name, then
+    ``noise_1``, ``noise_2``, ...; ``n_trajectories`` defaults to the largest size.
+    """
+    sel = [r for r in records if r["setting"]["robot"] == robot and r["setting"]["method"] in LWPR_METHODS]
+    size = n_trajectories or max(r["setting"]["n_trajectories"] for r in sel)
+    rows = []
+    for (k, method), runs in sorted(group_by([r for r in sel if r["setting"]["n_trajectories"] == size],
+                                             ("n_noise", "method")).items(),
+                                    key=lambda kv: (kv[0][0], LWPR_METHODS.index(kv[0][1]))):
+        names = INPUT_NAMES[robot] + [f"noise_{i + 1}" for i in range(k)]
+        _, _, mean = pooled(runs, "directions")
+        rows.append({"n_noise": k, "method": method, **{n: float(v) for n, v in zip(names, mean)}})
+    return rows
+
+
 def robot_rows(records) -> list[dict]:
     """One row per robot, noise inputs, method and data size (robots and methods in their constants' order)."""
     rows = []
