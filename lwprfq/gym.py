@@ -169,7 +169,8 @@ def check_spaces(env) -> tuple[int, int, int]:
     if not isinstance(act, spaces.Discrete):
         raise ValueError(f"action space {act} is not Discrete: Fitted-Q here learns one regressor per "
                          "action, so continuous actions must be discretised first "
-                         "(e.g. gymnasium.wrappers.DiscretizeAction)")
+                         "(lwprfq.wrappers.DiscreteActions for chosen levels of a 1-D force, or "
+                         "gymnasium.wrappers.DiscretizeAction)")
     return int(obs.shape[0]), int(act.n), int(act.start)
 
 
