@@ -14,11 +14,10 @@ import numpy as np
 
 from ..experiments.robots import LWPR_METHODS, METHODS, ROBOT_INPUTS, ROBOTS
 from ..stats import mean_interval
+from .baselines import METHOD_NAMES
 from .common import group_by, markdown, mean_columns
 from .relevance import pooled
 
-METHOD_LABELS = {"constant_D": "LWPR, constant D", "learning_D": "LWPR, learning D", "online": "LWPR, online",
-                 "trees": "tree-based Fitted-Q", "lspi": "LSPI"}
 TIME_LIMIT = 1000  #: both robots' own limit (gymnasium's max_episode_steps)
 
 
@@ -107,7 +106,7 @@ def plot_robot_noise(records, axes=None, robot: str = "pendulum"):
             low, high = np.array([mean_interval(t, bounds=(0, TIME_LIMIT)) for t in times]).T
             ax.errorbar(np.array([k for k, _ in per_k]) + (i - 2) * 0.06, y, yerr=[y - low, high - y], marker="o",
                         capsize=3, color=f"C{i}", ls="-" if method in LWPR_METHODS else "--",
-                        label=METHOD_LABELS[method])
+                        label=METHOD_NAMES[method])
         ax.set(xlabel="irrelevant inputs appended", title=f"{robot}: {size} random episodes", yscale="log",
                xticks=sorted({r["setting"]["n_noise"] for runs in groups.values() for r in runs}))
     axes[0].set_ylabel(f"balancing time (steps of {TIME_LIMIT}; 95 % t interval over runs)")
@@ -127,7 +126,7 @@ def plot_robot_relevance(rows, ax=None, robot: str = "pendulum"):
         sel = sorted((r for r in rows if r["method"] == method and r["n_trajectories"] == size),
                      key=lambda r: r["n_noise"])
         ax.plot([r["n_noise"] for r in sel], [r["real_share"] for r in sel], marker="o", color=f"C{i}",
-                label=METHOD_LABELS[method])
+                label=METHOD_NAMES[method])
     ks = sorted({r["n_noise"] for r in rows})
     ax.plot(ks, [ROBOT_INPUTS[robot] / (ROBOT_INPUTS[robot] + k) for k in ks], "k:", label="uniform over inputs")
     ax.set(xlabel="irrelevant inputs appended", ylabel="share of the robot's inputs in the PLS directions",
