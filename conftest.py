@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pytest
 
-from lwprfq._openblas import pin_kernels
+from lwprfq.utils.openblas import pin_kernels
 
 pin_kernels()  # before numpy loads, for this process, the workers and the notebooks' kernels
 

@@ -7,7 +7,7 @@ three variants, the paper's evaluation criteria and its experiments.
 Importing the package has no side effects and loads nothing heavy: the
 names below are imported on first use.  (The OpenBLAS kernels that LSPI's
 records need are pinned by the command line and by the experiments'
-runner for the workers it starts, not here: see ``lwprfq._openblas``.)
+runner for the workers it starts, not here: see ``lwprfq.utils.openblas``.)
 """
 
 from importlib import import_module
@@ -18,13 +18,13 @@ from ._version import __version__
 _EXPORTS = {
     "InvertedPendulum": "envs", "MountainCar": "envs", "NoiseProblem": "envs", "Product": "envs",
     "pendulum_with_noise": "envs",
-    "average_length": "evaluation", "bellman_residual": "evaluation", "random_policy": "evaluation",
-    "steps_to_goal": "evaluation",
-    "NotFittedError": "exceptions",
+    "average_length": "fitted_q.evaluation", "bellman_residual": "fitted_q.evaluation",
+    "random_policy": "fitted_q.evaluation", "steps_to_goal": "fitted_q.evaluation",
+    "NotFittedError": "utils.exceptions",
     "FittedQ": "fitted_q", "OnlineFittedQ": "fitted_q",
     "LWPR": "lwpr", "ReceptiveFields": "lwpr",
-    "LWPRRegressor": "regressors", "Tabular": "regressors",
-    "Transitions": "transitions", "load_transitions": "transitions", "random_trajectories": "transitions",
+    "LWPRRegressor": "fitted_q", "Tabular": "fitted_q",
+    "Transitions": "fitted_q", "load_transitions": "fitted_q", "random_trajectories": "fitted_q",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

@@ -6,14 +6,14 @@
 ``python -m lwprfq figures``                     rewrite paper_figures/ and the README's results (seconds)
 ``python -m lwprfq bench``                       LWPR and Fitted-Q benchmarks
 
-The command line pins OpenBLAS's kernels (see :mod:`lwprfq._openblas`)
+The command line pins OpenBLAS's kernels (see :mod:`lwprfq.utils.openblas`)
 before anything loads numpy, so that LSPI's records come out as committed;
 a plain ``import lwprfq`` leaves the process alone.
 """
 
 from __future__ import annotations
 
-from ._openblas import pin_kernels
+from .utils.openblas import pin_kernels
 
 pin_kernels()  # before numpy loads: this process and the workers it starts use the records' kernels
 
@@ -97,24 +97,48 @@ def _parser() -> argparse.ArgumentParser:
 
 def _validate(parser, args, experiments) -> None:
     """Refuse, with one line and exit status 2, arguments that make no sense together or alone."""
+    problem = _folder_problem(args) or (_reproduce_problem(args, experiments) if args.command == "reproduce" else None)
+    if problem:
+        parser.error(problem)
+
+
+def _folder_problem(args) -> str | None:
+    """What is wrong with --results and --out, if anything."""
     reads_only = args.command == "figures" or args.check
+    for flag, value in (("--results", args.results), ("--out", args.out)):
+        if value is not None and Path(value).exists() and not Path(value).is_dir():
+            return f"{flag} {value}: a file, not a folder"
     if args.results is not None and reads_only and not Path(args.results).is_dir():
-        parser.error(f"--results {args.results}: no such folder")
-    if args.command != "reproduce":
-        return
+        return f"--results {args.results}: no such folder"
+    if args.results is None and reads_only and not _default_records().is_dir():
+        return (f"no records in {_default_records()}: the committed records live in a checkout of lwprfq (its "
+                "data/results), not beside an installed package; run from a clone (pip install -e .), or point at "
+                "the records with --results DIR")
+    return None
+
+
+def _reproduce_problem(args, experiments) -> str | None:
+    """What is wrong with the options of ``reproduce``, if anything."""
     unknown = sorted(set(args.experiments) - set(experiments))
-    if unknown:
-        parser.error(f"unknown experiment(s) {unknown}; choose from {sorted(experiments)}")
-    if args.n_jobs == 0 or args.n_jobs < -1:
-        parser.error(f"--n-jobs {args.n_jobs}: give a positive number of workers, or -1 for one per core")
-    if (args.sample is not None or args.quick) and not args.check:
-        parser.error("--sample and --quick go with --check")
-    if args.sample is not None and args.sample < 1:
-        parser.error(f"--sample {args.sample}: give a positive number of records per experiment")
-    if args.quick and args.sample is not None:
-        parser.error("--quick and --sample choose the records two ways; give one")
-    if args.check and (args.fresh or args.recompute_stale):
-        parser.error("--check only reads --results; --fresh and --recompute-stale write there")
+    checks = [
+        (unknown, f"unknown experiment(s) {unknown}; choose from {sorted(experiments)}"),
+        (args.n_jobs == 0 or args.n_jobs < -1,
+         f"--n-jobs {args.n_jobs}: give a positive number of workers, or -1 for one per core"),
+        ((args.sample is not None or args.quick) and not args.check, "--sample and --quick go with --check"),
+        (args.sample is not None and args.sample < 1,
+         f"--sample {args.sample}: give a positive number of records per experiment"),
+        (args.quick and args.sample is not None, "--quick and --sample choose the records two ways; give one"),
+        (args.check and (args.fresh or args.recompute_stale),
+         "--check only reads --results; --fresh and --recompute-stale write there"),
+    ]
+    return next((text for failed, text in checks if failed), None)
+
+
+def _default_records() -> Path:
+    """The records folder read when no --results is given: a checkout's data/results, or ``$LWPRFQ_RESULTS``."""
+    from .experiments.records import default_results_dir
+
+    return default_results_dir()
 
 
 def _figures_target(args, names, experiments):
@@ -142,7 +166,7 @@ def _figures_target(args, names, experiments):
 
 
 def _bench(args) -> int:
-    from . import bench as b
+    from .experiments import bench as b
 
     if args.seeds < 1:
         _parser().exit(2, f"python -m lwprfq bench: error: --seeds {args.seeds}: give a positive number of seeds\n")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lwprfq.envs import Environment
-from lwprfq.transitions import Transitions
+from lwprfq.fitted_q.transitions import Transitions
 
 
 class Chain(Environment):

@@ -7,9 +7,9 @@ import pytest
 from sklearn.ensemble import ExtraTreesRegressor
 
 from lwprfq import FittedQ, InvertedPendulum, NotFittedError, OnlineFittedQ, Tabular, random_trajectories
-from lwprfq.baselines import LSPI, ExtraTrees, GaussianRBF, box_features, pendulum_features
-from lwprfq.baselines.trees import SMALL_BATCH
-from lwprfq.evaluation import average_length
+from lwprfq.fitted_q.baselines import LSPI, ExtraTrees, GaussianRBF, box_features, pendulum_features
+from lwprfq.fitted_q.baselines.trees import SMALL_BATCH
+from lwprfq.fitted_q.evaluation import average_length
 
 
 @pytest.mark.parametrize("n,n_in,kind", [(300, 3, "smooth"), (1000, 5, "smooth"), (50, 2, "constant"),
@@ -152,8 +152,8 @@ def test_lspi_balances_the_pendulum_from_200_random_trajectories():
 def test_without_scikit_learn_the_trees_are_skipped_and_lspi_still_runs(monkeypatch, tmp_path):
     import sys
 
-    from lwprfq.baselines import trees_available
     from lwprfq.experiments import baselines
+    from lwprfq.fitted_q.baselines import trees_available
 
     monkeypatch.setitem(sys.modules, "sklearn.ensemble", None)  # import fails as if not installed
     assert not trees_available()
@@ -173,7 +173,7 @@ def test_a_packed_forest_can_be_refitted():
 
 
 def test_lstdq_discounted_term_updated_where_the_policy_changed_equals_its_recomputation():
-    from lwprfq.baselines import lspi
+    from lwprfq.fitted_q.baselines import lspi
 
     rng = np.random.default_rng(3)
     F, G = rng.uniform(size=(300, 7)), rng.uniform(size=(300, 7))

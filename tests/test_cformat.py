@@ -135,7 +135,7 @@ def test_our_xml_keeps_every_digit(tmp_path, name):
 
 
 def test_a_model_of_ours_survives_saving_and_loading_in_both_formats(tmp_path):
-    from lwprfq.datasets import cross_data
+    from lwprfq.lwpr.datasets import cross_data
 
     X, y = cross_data(300, n_in=3, seed=5)
     Y = np.column_stack([y, -2.0 * y + X[:, 2]])
@@ -207,7 +207,7 @@ def test_derivatives_and_activations_are_the_c_librarys(name, suffix, prefix):
 @given(kernel=st.sampled_from(["gaussian", "bisquare"]), diag_only=st.booleans(), n_out=st.integers(1, 3),
        seed=st.integers(0, 10_000))
 def test_derivatives_are_those_of_the_prediction_by_finite_differences(kernel, diag_only, n_out, seed):
-    from lwprfq.datasets import cross_data
+    from lwprfq.lwpr.datasets import cross_data
 
     rng = np.random.default_rng(seed)
     X, y = cross_data(400, n_in=3, seed=seed)
@@ -262,7 +262,7 @@ def test_one_element_targets_update_as_floats_do_and_derivatives_follow_learning
 
 
 def test_one_row_predictions_are_the_batchs_and_refuse_what_predict_refuses():
-    from lwprfq.datasets import cross_data
+    from lwprfq.lwpr.datasets import cross_data
 
     X, y = cross_data(300, seed=2)
     model = LWPR(2, init_D=50.0, w_gen=0.2).fit(X, y, n_epochs=3)
@@ -278,7 +278,7 @@ def test_one_row_predictions_are_the_batchs_and_refuse_what_predict_refuses():
 
 
 def test_one_row_jacobians_are_the_batchs():
-    from lwprfq.datasets import cross_data
+    from lwprfq.lwpr.datasets import cross_data
 
     X, y = cross_data(300, seed=4)
     model = LWPR(2, init_D=50.0, w_gen=0.2).fit(X, y, n_epochs=3)
@@ -294,7 +294,7 @@ def test_one_row_jacobians_are_the_batchs():
 
 @pytest.mark.parametrize("learn", ["partial_fit", "fit", "update"])
 def test_the_one_row_paths_follow_every_way_of_learning(learn):
-    from lwprfq.datasets import cross_data
+    from lwprfq.lwpr.datasets import cross_data
 
     X, y = cross_data(300, seed=5)
     model = LWPR(2, init_D=50.0, w_gen=0.2).fit(X[:100], y[:100])

@@ -44,7 +44,15 @@ def test_the_check_tier_recomputes_its_records_bit_for_bit():
 def test_the_quick_selection_covers_every_kind_of_run_at_its_cheapest():
     groups = experiment_groups(list(EXPERIMENTS))
     chosen = audit.quick_selection(groups, DEFAULT_RESULTS)
-    assert chosen == audit.quick_selection(groups, DEFAULT_RESULTS)  # a fixed choice
+    # a fixed choice: the same in other processes, whose string hashes (and so set orders) differ
+    probe = ("from lwprfq.experiments import EXPERIMENTS, audit, experiment_groups\n"
+             "from lwprfq.experiments.records import DEFAULT_RESULTS\n"
+             "for t in audit.quick_selection(experiment_groups(list(EXPERIMENTS)), DEFAULT_RESULTS): print(repr(t))")
+    mine = [repr(t) for t in chosen]
+    for hash_seed in ("1", "2"):
+        out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True,
+                             env=dict(os.environ, PYTHONHASHSEED=hash_seed)).stdout.splitlines()
+        assert out == mine
     seconds = lambda t: json.loads(runner.record_path(DEFAULT_RESULTS, t).read_text())["meta"]["seconds"]  # noqa: E731
     for group in groups:
         present = [t for t in group.tasks() if runner.record_path(DEFAULT_RESULTS, t).exists()]
@@ -101,8 +109,12 @@ def test_a_check_that_compares_nothing_fails_and_says_so(tmp_path, capsys):
     (["figures", "--results", "/no/such/folder"], "no such folder"),
     (["reproduce", "table3"], "unknown experiment(s) ['table3']"),
     (["bench", "--seeds", "0"], "--seeds 0"),
+    (["reproduce", "--results", "README.md", "table1"], "--results README.md: a file, not a folder"),
+    (["reproduce", "--check", "--results", "README.md"], "--results README.md: a file, not a folder"),
+    (["figures", "--out", "README.md"], "--out README.md: a file, not a folder"),
 ])
-def test_the_command_line_refuses_nonsense_in_one_line(argv, says, capsys):
+def test_the_command_line_refuses_nonsense_in_one_line(argv, says, capsys, monkeypatch):
+    monkeypatch.chdir(CHECKOUT)
     with pytest.raises(SystemExit) as stop:
         main(argv)
     err = capsys.readouterr().err
@@ -128,11 +140,11 @@ def test_a_run_on_another_folder_or_some_experiments_leaves_the_repository_alone
 
 
 def test_missing_optional_parts_are_named_with_their_records_and_install(monkeypatch):
-    import lwprfq.baselines
     import lwprfq.experiments as experiments
+    import lwprfq.fitted_q.baselines
 
     assert left_out() == []
-    monkeypatch.setattr(lwprfq.baselines, "trees_available", lambda: False)
+    monkeypatch.setattr(lwprfq.fitted_q.baselines, "trees_available", lambda: False)
     monkeypatch.setattr(experiments, "find_spec", lambda name: None)
     trees = len(list(DEFAULT_RESULTS.glob("*/*method=trees*/run_*.json")))
     gym = sum(len(list((DEFAULT_RESULTS / name).glob("*/run_*.json"))) for name in ("acrobot", "mountain_car_versions"))
@@ -176,3 +188,14 @@ def test_a_notebook_that_needs_a_missing_record_fails_naming_it(tmp_path, monkey
     assert "MissingRecordsError" in str(err.value)
     assert "n_trajectories=100_variant=online/run_007.json" in str(err.value)
     assert not missing.exists()  # not silently recomputed
+
+
+@pytest.mark.parametrize("argv", [["reproduce", "--check", "--quick"], ["figures"]])
+def test_without_a_checkout_the_command_line_says_where_the_records_live(argv, tmp_path, monkeypatch, capsys):
+    # as installed from a wheel: no data/results beside the package (here: the default folder points nowhere)
+    monkeypatch.setenv("LWPRFQ_RESULTS", str(tmp_path / "data" / "results"))
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and len(err.strip().splitlines()) == 1
+    assert "checkout" in err and "--results DIR" in err and str(tmp_path) in err

@@ -94,7 +94,7 @@ def test_pendulum_fall_is_terminal_and_punished():
 def test_random_pendulum_episodes_are_short():
     env = InvertedPendulum()
     rng = np.random.default_rng(0)
-    from lwprfq.transitions import random_trajectories
+    from lwprfq.fitted_q.transitions import random_trajectories
 
     T = random_trajectories(env, 300, 3000, rng=rng)
     assert 7.5 < len(T) / 300 < 10.5  # the protocol's "about 9 steps"

@@ -70,10 +70,10 @@ def test_table1_run_is_reproducible():
 
 
 def committed_result(experiment, setting, run=0):
-    """The committed record's result of one run (its path from the setting), or skip if absent."""
+    """The committed record's result of one run (its path from the setting); a missing one fails the test."""
     path = runner.DEFAULT_RESULTS / experiment / runner.setting_key(setting) / f"run_{run:03d}.json"
     if not path.exists():
-        pytest.skip("committed records not present")
+        pytest.fail(f"committed record {path} missing: python -m lwprfq reproduce computes it")
     return json.loads(path.read_text())["result"]
 
 
@@ -109,7 +109,7 @@ def test_the_grid_records_are_unchanged_by_the_shared_run_code():
                              ("mountain_car_constant_D", paper.run_mountain_car, {"d": 5.0, "n_trajectories": 10})]:
         path = runner.DEFAULT_RESULTS / exp / runner.setting_key(setting) / "run_000.json"
         if not path.exists():
-            pytest.skip("committed records not present")
+            pytest.fail(f"committed record {path} missing: python -m lwprfq reproduce computes it")
         rec = json.loads(path.read_text())
         new = fn(setting, np.random.default_rng(runner.seed_sequence(exp, setting, 0)))
         assert json.loads(json.dumps(new)) == rec["result"]
@@ -168,7 +168,7 @@ def test_an_experiment_exposes_its_groups_without_running_them(tmp_path):
 def test_expected_seconds_come_from_the_committed_records():
     path = runner.DEFAULT_RESULTS / "table2" / "n_noise=4" / "run_000.json"
     if not path.exists():
-        pytest.skip("committed records not present")
+        pytest.fail(f"committed record {path} missing: python -m lwprfq reproduce computes it")
     slow, fast = (runner.Task("table2", (("n_noise", k),), 0) for k in (4, 1))
     assert runner.expected_seconds(slow) > runner.expected_seconds(fast) > 0
 

@@ -9,7 +9,8 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from lwprfq import FittedQ, LWPRRegressor, MountainCar  # noqa: E402
 from lwprfq.envs import InvertedPendulum  # noqa: E402
-from lwprfq.gym import check_spaces, evaluate_policy, random_transitions  # noqa: E402
+from lwprfq.envs.gym import check_spaces  # noqa: E402
+from lwprfq.fitted_q.rollouts import evaluate_policy, random_transitions  # noqa: E402
 
 IDS = [("lwprfq/MountainCar-v0", {}), ("lwprfq/InvertedPendulum-v0", {}),
        ("lwprfq/NoisyPendulum-v0", {"k": 0}), ("lwprfq/NoisyPendulum-v0", {"k": 3})]
@@ -23,7 +24,7 @@ def test_registered_environments_pass_check_env(env_id, kwargs):
 
 
 def test_make_with_module_prefix_registers():
-    env = gymnasium.make("lwprfq.gym:lwprfq/MountainCar-v0")
+    env = gymnasium.make("lwprfq.envs.gym:lwprfq/MountainCar-v0")
     assert env.observation_space.shape == (2,)
 
 
@@ -100,7 +101,7 @@ def test_vectorised_and_sequential_evaluation_agree():
 def MountainCarEnvWithoutSpec():
     from gymnasium.wrappers import TimeLimit
 
-    from lwprfq.gym import MountainCarEnv
+    from lwprfq.envs.gym import MountainCarEnv
 
     return TimeLimit(MountainCarEnv(), 2000)
 

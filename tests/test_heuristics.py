@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lwprfq import LWPR, MountainCar, random_trajectories
-from lwprfq import heuristics as H
+from lwprfq.fitted_q import heuristics as H
 
 
 @pytest.fixture(scope="module")

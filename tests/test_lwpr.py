@@ -14,8 +14,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lwprfq import LWPR, NotFittedError, datasets
-from lwprfq.datasets import cross2d
+from lwprfq import LWPR, NotFittedError
+from lwprfq.lwpr import datasets
+from lwprfq.lwpr.datasets import cross2d
 
 
 def nmse(pred, truth):
@@ -180,8 +181,8 @@ def test_the_policy_query_predicts_what_the_general_path_predicts(norm):
     Q = np.asfortranarray(np.random.default_rng(1).uniform(-1.2, 1.2, (200, 2)) * scale)
     general, _ = model.predict(Q, return_conf=True)
     assert np.array_equal(model.predict(Q), general)
-    assert np.array_equal(model._predict_checked(Q), general)
-    assert np.array_equal(model._predict_checked(Q[:1]), general[:1])
+    assert np.array_equal(model.predict(Q, check_input=False), general)
+    assert np.array_equal(model.predict(Q[:1], check_input=False), general[:1])
 
 
 def test_confidence_grows_away_from_the_data(cross_model):
@@ -194,15 +195,15 @@ def test_confidence_grows_away_from_the_data(cross_model):
 
 def test_float32_screen_keeps_every_field_inside_the_cut(cross_model):
     """Queries a hair inside and outside each field's cut predict the same bits with and without the screen."""
-    from lwprfq.lwpr import _kernels as K
-
+    from lwprfq.lwpr import _arithmetic as arithmetic
+    from lwprfq.lwpr import _prediction as prediction
     store = cross_model.stores_[0]
     checked = cross_model._ensure_checked()
-    gathered = K.gather_trusted(*store.arrays())
+    gathered = prediction.gather_trusted(*store.arrays())
     centre_t, diag_t, screen = gathered[3], gathered[4], gathered[7]
     assert screen[-1] == 1.0  # the screen applies to this model
     cutoff = 0.001
-    q_cut = K.q_limit(cutoff, 0)
+    q_cut = arithmetic.q_limit(cutoff, 0)
     rng = np.random.default_rng(0)
     rel = np.array([-1e-6, -1e-9, -1e-13, 0.0, 1e-13, 1e-9, 1e-6])
     v = rng.standard_normal((centre_t.shape[1], rel.size, 2))
@@ -217,18 +218,17 @@ def test_float32_screen_keeps_every_field_inside_the_cut(cross_model):
     assert np.any((q64 < q_cut) & (q32 >= q_cut))
     dims, par = checked["dims"], checked["par"]
     screened, plain = np.empty(len(X)), np.empty(len(X))
-    assert K._predict_screened(dims, X, cutoff, *gathered[5:9], par, screened) == len(X)
-    K.predict_mean(dims, X, 0, cutoff, *gathered[1:5], gathered[8], par, plain)
+    assert prediction._predict_screened(dims, X, cutoff, *gathered[5:9], par, screened) == len(X)
+    prediction.predict_mean(dims, X, 0, cutoff, *gathered[1:5], gathered[8], par, plain)
     assert np.array_equal(screened, plain)
 
 
 def test_below_lists_the_fields_a_branch_would_pass_in_order():
     """The screen's branch-free list: every index whose distance is not at or above the bound, NaN included."""
-    from lwprfq.lwpr import _kernels as K
-
+    from lwprfq.lwpr import _prediction as prediction
     qs = np.array([3.0, 0.5, np.nan, 1.0, 0.9999, np.inf, -0.0, 2.0], dtype=np.float32)
     cand = np.full(qs.size, -7, dtype=np.int64)
-    n = K.below(qs, 1.0, cand)
+    n = prediction.below(qs, 1.0, cand)
     assert cand[:n].tolist() == [t for t in range(qs.size) if not qs[t] >= 1.0] == [1, 2, 4, 6]
 
 
@@ -276,7 +276,7 @@ def test_a_diagonal_model_keeps_only_the_diagonals_and_loads_older_pickles(cross
         full = np.zeros(store.mat.shape[:2] + (2, 2))
         full[:, :, [0, 1], [0, 1]] = store.mat[:, :, 0, :]
         store.mat = full
-        store._pack()
+        store.repack()
     loaded = pickle.loads(pickle.dumps(old))
     assert loaded.stores_[0].mat.shape[2:] == (1, 2)
     assert loaded == cross_model
@@ -307,8 +307,8 @@ def test_compiled_and_pure_python_paths_agree(tmp_path):
 import json, sys
 import numpy as np
 from lwprfq import LWPR
-from lwprfq import datasets
-from lwprfq.datasets import cross2d
+from lwprfq.lwpr import datasets
+from lwprfq.lwpr.datasets import cross2d
 rng = np.random.default_rng(0)
 X = rng.uniform(-1, 1, (150, 3)); y = cross2d(X) + 0.1 * rng.standard_normal(150)
 out = {}

@@ -1,4 +1,4 @@
-"""The OpenBLAS kernels pinned for the experiments (lwprfq._openblas)."""
+"""The OpenBLAS kernels pinned for the experiments (lwprfq.utils.openblas)."""
 
 import math
 import os
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from threadpoolctl import threadpool_info
 
-from lwprfq import _openblas
-from lwprfq.baselines.lspi import _gaussians
+from lwprfq.fitted_q.baselines.lspi import _gaussians
+from lwprfq.utils import openblas as _openblas
 
 
 @pytest.fixture

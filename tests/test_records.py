@@ -9,7 +9,9 @@ import subprocess
 import sys
 import textwrap
 import time
+import zlib
 
+import numpy as np
 import pytest
 
 from lwprfq.__main__ import main
@@ -101,13 +103,27 @@ def test_check_reports_identical_records_and_the_first_difference(tmp_path):
     assert "toy: 3 identical, 1 differ" in report.lines()
 
 
-def test_the_check_sample_is_the_same_seeded_choice_every_time(tmp_path):
+SAMPLE = textwrap.dedent("""
+    import sys
+    from lwprfq.experiments import audit, runner
+    toy = lambda setting, rng: {"draw": float(rng.standard_normal()), "x": setting["x"]}
+    group = runner.Group("toy", toy, ({"x": 1}, {"x": 2}), 2, protocol={"iterations": 10})
+    folder, scratch = sys.argv[1:]
+    audit.check([group], folder, sample=2, n_jobs=1, scratch=scratch, progress=False)
+""")
+
+
+def test_the_check_sample_is_the_same_seeded_choice_in_every_process(tmp_path):
     runner.run_groups([group()], tmp_path / "c", n_jobs=1, progress=False)
-    runs = [audit.check([group()], tmp_path / "c", sample=2, n_jobs=1, scratch=tmp_path / f"s{i}", progress=False)
-            for i in range(2)]
-    chosen = [sorted(p.relative_to(tmp_path / f"s{i}") for p in (tmp_path / f"s{i}").rglob("*.json")) for i in range(2)]
-    assert chosen[0] == chosen[1] and len(chosen[0]) == 2  # the same 2 of the experiment's 4 records
-    assert all(r.ok for r in runs)
+    chosen = []
+    for i, hash_seed in enumerate(("1", "2")):  # other processes, other string hashes and set orders
+        subprocess.run([sys.executable, "-c", SAMPLE, str(tmp_path / "c"), str(tmp_path / f"s{i}")], check=True,
+                       env=dict(os.environ, PYTHONHASHSEED=hash_seed, LWPRFQ_QUIET="1"))
+        chosen.append(sorted(str(p.relative_to(tmp_path / f"s{i}")) for p in (tmp_path / f"s{i}").rglob("*.json")))
+    # the choice SeedSequence(ENTROPY, spawn_key=(crc32("toy"),)) makes of the experiment's 4 records, in task order
+    rng = np.random.default_rng(np.random.SeedSequence(runner.ENTROPY, spawn_key=(zlib.crc32(b"toy"),)))
+    tasks = ["toy/x=1/run_000.json", "toy/x=1/run_001.json", "toy/x=2/run_000.json", "toy/x=2/run_001.json"]
+    assert chosen[0] == chosen[1] == [tasks[i] for i in sorted(rng.choice(4, 2, replace=False))]
 
 
 # --- interrupted and concurrent runs of a real (small) experiment ------------------

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lwprfq import LWPR
-from lwprfq.relevance import relevance
+from lwprfq.lwpr.relevance import relevance
 
 
 def _fit(update_D, seed=0, n=4000):

@@ -1,7 +1,10 @@
 """The robots of notebook 07: the wrappers, one run of each method, and what the reports make of the records."""
 
+import json
+
 import numpy as np
 import pytest
+from scipy import stats
 
 gymnasium = pytest.importorskip("gymnasium")
 pytest.importorskip("mujoco")
@@ -9,12 +12,12 @@ pytest.importorskip("mujoco")
 from gymnasium import spaces  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-from lwprfq.experiments import robots  # noqa: E402
-from lwprfq.experiments.records import load_records  # noqa: E402
-from lwprfq.gym import evaluate_policy, random_transitions  # noqa: E402
+from lwprfq.envs.wrappers import DiscreteActions, NoiseInputs, make_robot  # noqa: E402
+from lwprfq.experiments import robots, runner  # noqa: E402
+from lwprfq.experiments.records import DEFAULT_RESULTS, load_records  # noqa: E402
+from lwprfq.fitted_q.rollouts import evaluate_policy, random_transitions  # noqa: E402
 from lwprfq.reporting import claims  # noqa: E402
 from lwprfq.reporting import robots as report  # noqa: E402
-from lwprfq.wrappers import DiscreteActions, NoiseInputs, make_robot  # noqa: E402
 
 PENDULUM = "InvertedPendulum-v5"
 
@@ -49,19 +52,26 @@ def test_discrete_actions_refuse_other_action_spaces(make):
         DiscreteActions(make(), (-1.0, 1.0))
 
 
-def test_noise_inputs_are_uniform_seeded_and_leave_the_robot_alone():
+def test_noise_inputs_are_the_generators_own_uniform_draws_and_leave_the_robot_alone():
     plain, noisy = make_robot(PENDULUM, (-3, 0, 3)), make_robot(PENDULUM, (-3, 0, 3), n_noise=2)
     assert noisy.observation_space.shape == (6,)
     assert noisy.observation_space.low[4:].tolist() == [-1.0, -1.0]
     obs0, _ = plain.reset(seed=5)
     obs, _ = noisy.reset(seed=5)
     np.testing.assert_array_equal(obs[:4], obs0)  # the same start whatever the noise
-    again, _ = make_robot(PENDULUM, (-3, 0, 3), n_noise=2).reset(seed=5)
-    np.testing.assert_array_equal(obs, again)
-    seen = [noisy.step(a)[0] for a in (0, 2, 1)]
-    assert all(np.abs(s[4:]).max() <= 1.0 for s in seen)
-    assert len({tuple(s[4:]) for s in seen}) == 3  # redrawn every step
-    np.testing.assert_array_equal([s[:4] for s in seen], [plain.step(a)[0] for a in (0, 2, 1)])  # never in the dynamics
+    seen = [obs] + [noisy.step(a)[0] for a in (0, 2, 1)]
+    # the noise is the environment's own generator's next uniform draws, one pair per observation
+    # (plain's generator is where noisy's was before it drew: the same seed, the same start)
+    dtype = noisy.observation_space.dtype
+    expected = [plain.np_random.uniform(-1.0, 1.0, 2).astype(dtype) for _ in seen]
+    np.testing.assert_array_equal([s[4:] for s in seen], expected)
+    np.testing.assert_array_equal([s[:4] for s in seen[1:]], [plain.step(a)[0] for a in (0, 2, 1)])  # not dynamics
+    # and uniform on [-1, 1]: a Kolmogorov-Smirnov test of 4000 draws of a seeded wrapper
+    noisy.reset(seed=6)
+    draws = np.concatenate([noisy.observation(obs0)[4:] for _ in range(2000)])
+    assert draws.min() >= -1.0 and draws.max() <= 1.0
+    assert stats.kstest(draws, stats.uniform(loc=-1.0, scale=2.0).cdf).pvalue > 0.01
+    assert stats.kstest(draws, stats.uniform(loc=-1.0, scale=1.9).cdf).pvalue < 1e-6  # the test can tell
 
 
 def test_noise_inputs_refuse_nonsense():
@@ -97,30 +107,53 @@ def test_lspi_grid_shrinks_to_two_centres_a_side_when_three_would_be_too_many():
 
 
 @pytest.mark.parametrize("method", robots.METHODS)
-def test_one_run_of_each_method_reports_its_criteria(method):
-    setting = {"robot": "pendulum", "n_noise": 1, "method": method, "n_trajectories": 8}
-    result = robots.run_robot(setting, np.random.default_rng(3))
-    assert result["n_inputs"] == 5 and len(result["lengths"]) == robots.EVAL_EPISODES
-    assert 1 <= result["mean_length"] <= 1000 and 0 <= result["success"] <= 1
-    assert result["mean_length"] == pytest.approx(np.mean(result["lengths"]))
-    if method in robots.LWPR_METHODS:
-        assert len(result["n_rfs"]) == 3 and len(result["relevance"]) == 3
-        assert 0.0 <= result["uncovered"] <= 1.0
-    else:
-        assert "relevance" not in result
-    assert robots.run_robot(setting, np.random.default_rng(3)) == result  # seeded: the same run again
+def test_one_run_of_each_method_gives_its_committed_record(method, tmp_path):
+    setting = {"robot": "pendulum", "n_noise": 0, "method": method, "n_trajectories": min(robots.SIZES)}
+    (group,) = robots.robots.groups()
+    task = next(t for t in group.tasks() if dict(t.setting) == setting and t.run == 0)
+    path = runner.record_path(DEFAULT_RESULTS, task)
+    if not path.exists():
+        pytest.fail(f"committed record {path} missing: python -m lwprfq reproduce robots")
+    _, record = runner.execute(group.run_fn, task, tmp_path, group.protocol)  # as the runner runs it: one BLAS thread
+    committed = json.loads(path.read_text())
+    assert record["seed"] == committed["seed"]
+    assert json.loads(json.dumps(record["result"])) == committed["result"]  # every value, as the record holds it
+    result = record["result"]
+    assert len(result["lengths"]) == robots.EVAL_EPISODES and ("relevance" in result) == (method in robots.LWPR_METHODS)
 
 
 def test_every_training_state_is_covered_by_its_own_actions_model():
     data = random_transitions(robots.robot_env("pendulum"), 40, seed=1)
     learner = robots.make_robot_learner("constant_D", data, np.random.default_rng(0)).fit(data)
     for a in range(3):
-        mine = data.states[data.actions == a]
-        assert robots.uncovered_share(learner, mine) <= 1.0
-        Sn = (mine - learner.mean_) / learner.scale_
+        Sn = (data.states[data.actions == a] - learner.mean_) / learner.scale_
         assert (learner.models_[a].max_activation(Sn) >= learner.models_[a].w_gen - 1e-12).all()
+    # states every model covers count 0, far ones 1, and a mix k of n
+    Sn = (data.states - learner.mean_) / learner.scale_
+    covered = data.states[np.all([m.max_activation(Sn) >= m.w_gen for m in learner.models_], axis=0)]
     far = np.full((5, data.state_dim), 1e3)
+    assert len(covered) >= 3
+    assert robots.uncovered_share(learner, covered) == 0.0
     assert robots.uncovered_share(learner, far) == 1.0
+    assert robots.uncovered_share(learner, np.vstack([covered[:3], far[:2]])) == pytest.approx(2 / 5)
+
+
+class _Activations:
+    """A model stub whose largest activation at the i-th state is ``levels[i]``."""
+
+    w_gen = 0.2
+
+    def __init__(self, levels):
+        self.levels = np.asarray(levels, float)
+
+    def max_activation(self, Sn):
+        return self.levels[: len(Sn)]
+
+
+def test_a_state_is_uncovered_when_any_actions_model_misses_it():
+    stub = type("Learner", (), {"mean_": np.zeros(1), "scale_": np.ones(1)})()
+    stub.models_ = [_Activations([0.9, 0.9, 0.1, 0.9]), _Activations([0.9, 0.19, 0.9, 0.2])]
+    assert robots.uncovered_share(stub, np.zeros((4, 1))) == pytest.approx(2 / 4)  # rows 1 and 2
 
 
 def test_evaluation_counts_a_policy_that_never_falls_as_a_success():
@@ -156,9 +189,38 @@ def test_the_committed_records_cover_every_robot_method_noise_and_size(committed
 
 
 def test_the_ledger_row_follows_its_rule(committed):
+    # the four tests, recomputed here with scipy from the records (the rule of claims.robots_claim's docstring)
+    def times(robot, k, method, size):
+        return [r["result"]["mean_length"] for r in committed if r["setting"]["robot"] == robot
+                and r["setting"]["n_noise"] == k and r["setting"]["method"] == method
+                and r["setting"]["n_trajectories"] == size]
+
+    size, k = max(robots.SIZES), max(robots.NOISE["pendulum"])
+    best = max(robots.LWPR_METHODS, key=lambda m: np.mean(times("pendulum", k, m, size)))
+    runs = [r for r in committed if r["setting"] == {"robot": "pendulum", "n_noise": k, "method": best,
+                                                     "n_trajectories": size}]
+    n_real = robots.ROBOT_INPUTS["pendulum"]
+    shares = []
+    for r in runs:  # the share of the robot's inputs in the fields' PLS directions, weighted by their data
+        n_in = r["result"]["n_inputs"]
+        D = np.vstack([np.reshape(a["directions"], (-1, n_in)) for a in r["result"]["relevance"]])
+        w = np.concatenate([a["n_data"] for a in r["result"]["relevance"]])
+        shares.append(float((w @ D)[:n_real].sum() / w.sum()))
+    x = np.asarray(shares)
+    low = stats.t.interval(0.95, x.size - 1, loc=x.mean(), scale=stats.sem(x))[0]
+    ours = times("pendulum", k, best, size)
+
+    def not_below(a, b):
+        return stats.mannwhitneyu(a, b, alternative="less").pvalue >= claims.ALPHA
+
+    d_size = max(r["setting"]["n_trajectories"] for r in committed if r["setting"]["robot"] == "double_pendulum")
+    d_best = max(robots.LWPR_METHODS, key=lambda m: np.mean(times("double_pendulum", 0, m, d_size)))
+    passed = [low > n_real / (n_real + k), not_below(ours, times("pendulum", 0, best, size)),
+              not_below(ours, times("pendulum", k, "trees", size)),
+              not_below(times("double_pendulum", 0, d_best, d_size), times("double_pendulum", 0, "trees", d_size))]
     row = claims.robots_claim(committed)
-    passed = int(row["condition"].rsplit("; ", 1)[1].split()[0])
-    assert row["verdict"] == {4: "holds", 0: "does not hold"}.get(passed, "holds in part")
+    assert row["verdict"] == {4: "holds", 0: "does not hold"}.get(sum(passed), "holds in part")
+    assert row["condition"].endswith(f"{sum(passed)} of 4 pass")
     assert claims.robots_claim([r for r in committed if r["setting"]["robot"] == "pendulum"]) is None
 
 

@@ -1,11 +1,18 @@
-"""Intervals and tests of lwprfq.stats, against closed forms computed here."""
+"""Intervals and tests of lwprfq.reporting.stats, against closed forms computed here."""
 
 import math
 
 import numpy as np
 import pytest
 
-from lwprfq.stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
+from lwprfq.reporting.stats import (
+    fisher_p,
+    interval_text,
+    mean_interval,
+    median_interval,
+    number_text,
+    proportion_interval,
+)
 
 
 def test_clopper_pearson_at_the_edges_has_its_closed_form():

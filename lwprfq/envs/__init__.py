@@ -1,6 +1,6 @@
 """The benchmark problems of the paper, with gymnasium-style APIs."""
 
-from .._validation import check_number
+from ..utils.validation import check_number
 from .base import Environment
 from .mountain_car import MountainCar
 from .pendulum import InvertedPendulum

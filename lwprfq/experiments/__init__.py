@@ -42,7 +42,7 @@ def left_out(results_dir=None) -> list[str]:
     extra).  The counts are of the records in ``results_dir`` (default the
     committed ones).
     """
-    from ..baselines import trees_available
+    from ..fitted_q.baselines import trees_available
 
     root = Path(results_dir) if results_dir is not None else DEFAULT_RESULTS
     lines = []

@@ -20,7 +20,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .records import RecordError, default_results_dir, is_stale, read_record
+from .records import (
+    RecordError,
+    constraints_of,
+    default_results_dir,
+    is_stale,
+    read_record,
+    recorded_versions,
+    version_differences,
+)
 from .runner import ENTROPY, record_path, run_groups
 
 #: What a check compares: the record minus its wall time and versions.
@@ -35,6 +43,8 @@ class CheckReport:
     differ: dict = field(default_factory=dict)  #: experiment -> [(path, first difference)]
     seconds: float = 0.0
     committed: Path | None = None  #: the folder compared against
+    versions: list = field(default_factory=list)  #: where records differ: the packages not at the records' versions
+    constraints: Path | None = None  #: the file those versions come from
 
     @property
     def compared(self) -> int:
@@ -56,6 +66,13 @@ class CheckReport:
         else:
             verdict = "every record identical" if self.ok else "some records differ"
             out.append(f"checked {self.compared} record(s) in {self.seconds:.0f} s: {verdict}")
+        if any(self.differ.values()):
+            if self.versions:
+                out.append(f"versions not those the records were made with ({self.constraints}): "
+                           + "; ".join(self.versions) + " (pip install -c that file installs them)")
+            else:
+                out.append(f"every numerical package at the records' versions ({self.constraints}): the difference "
+                           "comes from the code or the machine")
         return out
 
 
@@ -89,32 +106,37 @@ def check(groups, committed=None, sample=None, n_jobs: int = 2, scratch=None, pr
         raise ValueError(f"sample must be a positive number of records per experiment, got {sample!r}")
     committed = Path(committed) if committed is not None else default_results_dir()
     scratch = Path(scratch) if scratch is not None else Path(tempfile.mkdtemp(prefix="lwprfq-check-"))
-    if quick:
-        chosen = set(quick_selection(groups, committed))
-    else:
-        chosen = set()
-        for experiment, tasks in _present_tasks(groups, committed).items():
-            if sample is not None and len(tasks) > sample:
-                key = (zlib.crc32(experiment.encode()),)
-                rng = np.random.default_rng(np.random.SeedSequence(ENTROPY, spawn_key=key))
-                tasks = [tasks[i] for i in sorted(rng.choice(len(tasks), sample, replace=False))]
-            chosen.update(tasks)
+    chosen = set(quick_selection(groups, committed) if quick else _sampled(groups, committed, sample))
     t0 = time.perf_counter()
     if chosen:
         run_groups(groups, scratch, n_jobs, progress, select=chosen.__contains__)
     report = CheckReport(seconds=time.perf_counter() - t0, committed=committed)
     for group in groups:
         report.identical.setdefault(group.experiment, 0)
-        for task in group.tasks():
-            if task not in chosen:
-                continue
+        for task in (t for t in group.tasks() if t in chosen):
             old, new = read_record(record_path(committed, task)), read_record(record_path(scratch, task))
             what = first_difference({k: old.get(k) for k in COMPARED}, {k: new.get(k) for k in COMPARED})
             if what is None:
                 report.identical[group.experiment] += 1
             else:
                 report.differ.setdefault(group.experiment, []).append((record_path(committed, task), what))
+    if any(report.differ.values()):
+        report.constraints = constraints_of(committed)
+        if report.constraints.is_file():
+            report.versions = version_differences(recorded_versions(report.constraints))
     return report
+
+
+def _sampled(groups, committed: Path, sample) -> list:
+    """Every task with a committed record, or ``sample`` of them per experiment (a seeded choice)."""
+    chosen = []
+    for experiment, tasks in _present_tasks(groups, committed).items():
+        if sample is not None and len(tasks) > sample:
+            key = (zlib.crc32(experiment.encode()),)
+            rng = np.random.default_rng(np.random.SeedSequence(ENTROPY, spawn_key=key))
+            tasks = [tasks[i] for i in sorted(rng.choice(len(tasks), sample, replace=False))]
+        chosen += tasks
+    return chosen
 
 
 def quick_selection(groups, committed=None) -> list:

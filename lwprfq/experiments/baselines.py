@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..baselines import LSPI, ExtraTrees, box_features, pendulum_features, require_sklearn
 from ..envs import MountainCar
-from ..fitted_q import FittedQ
+from ..fitted_q.baselines import LSPI, ExtraTrees, box_features, pendulum_features, require_sklearn
+from ..fitted_q.iteration import FittedQ
 from . import paper
 from .runner import Group, experiment
 
@@ -81,7 +81,7 @@ def run_table2(setting: dict, rng: np.random.Generator, trees_iterations: int = 
 
 def _runnable(methods) -> tuple:
     """The methods that can run here: the trees only with scikit-learn installed."""
-    from ..baselines import trees_available
+    from ..fitted_q.baselines import trees_available
 
     return tuple(m for m in methods if m != "trees" or trees_available())
 

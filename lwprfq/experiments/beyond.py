@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..fitted_q import FittedQ
-from ..regressors import LWPRRegressor
+from ..fitted_q.iteration import FittedQ
+from ..fitted_q.regressors import LWPRRegressor
 from .runner import Group, experiment
 
 ACROBOT = "Acrobot-v1"
@@ -63,7 +63,7 @@ def make_acrobot_learner(method: str, observation_space, rng: np.random.Generato
     if method == "learning_D":
         return FittedQ(LWPRRegressor(d=ACROBOT_D, update_D=True, penalty=ACROBOT_PENALTY), gamma=ACROBOT_GAMMA,
                        max_iterations=ACROBOT_ITERATIONS)
-    from ..baselines import LSPI, ExtraTrees, box_features, require_sklearn
+    from ..fitted_q.baselines import LSPI, ExtraTrees, box_features, require_sklearn
 
     if method == "trees":
         require_sklearn()
@@ -79,7 +79,7 @@ def run_acrobot(setting: dict, rng: np.random.Generator) -> dict:
     """One run: random episodes, a method, its greedy policy on 100 new episodes."""
     import gymnasium
 
-    from ..gym import evaluate_policy, random_transitions
+    from ..fitted_q.rollouts import evaluate_policy, random_transitions
 
     data = random_transitions(ACROBOT, setting["n_trajectories"], seed=rng)
     eval_seed = int(rng.integers(2**31))
@@ -97,7 +97,7 @@ def run_mountain_car_version(setting: dict, rng: np.random.Generator) -> dict:
     """Constant-D Fitted-Q on random episodes of one version of the mountain car."""
     import gymnasium
 
-    from ..gym import evaluate_policy, random_transitions
+    from ..fitted_q.rollouts import evaluate_policy, random_transitions
 
     env_id = MC_VERSIONS[setting["version"]]
     data = random_transitions(gymnasium.make(env_id, max_episode_steps=MC_TRAIN_STEPS), MC_TRAJECTORIES, seed=rng)
@@ -111,7 +111,7 @@ def run_mountain_car_version(setting: dict, rng: np.random.Generator) -> dict:
 
 
 def _runnable(methods) -> tuple:
-    from ..baselines import trees_available
+    from ..fitted_q.baselines import trees_available
 
     return tuple(m for m in methods if m != "trees" or trees_available())
 

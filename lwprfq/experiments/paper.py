@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..envs import InvertedPendulum, MountainCar, pendulum_with_noise
-from ..evaluation import average_length, bellman_residual, steps_to_goal
-from ..fitted_q import FittedQ, OnlineFittedQ
-from ..regressors import LWPRRegressor
-from ..transitions import random_trajectories
+from ..fitted_q.evaluation import average_length, bellman_residual, steps_to_goal
+from ..fitted_q.iteration import FittedQ, OnlineFittedQ
+from ..fitted_q.regressors import LWPRRegressor
+from ..fitted_q.transitions import random_trajectories
 from .runner import Group, experiment
 
 GAMMA = 0.95  # [ref] both problems
@@ -210,7 +210,7 @@ def run_table2(setting: dict, rng: np.random.Generator) -> dict:
     """One Table II run: average balance time after 300 constant-D iterations.
 
     Also records, per action, which inputs the final models use (see
-    :mod:`lwprfq.relevance`): the paper's claim that only the relevant
+    :mod:`lwprfq.lwpr.relevance`): the paper's claim that only the relevant
     dimensions are selected.
     """
     result, learner = noise_run(setting, rng,
@@ -242,9 +242,9 @@ def relevance_record(model) -> dict:
     """Per trusted field of an LWPR model, each input's share in the PLS directions (and in D, when D is learnt).
 
     The ``relevance`` entry of a Table II record, one per action: see
-    :func:`lwprfq.relevance.relevance`.
+    :func:`lwprfq.lwpr.relevance.relevance`.
     """
-    from ..relevance import relevance
+    from ..lwpr.relevance import relevance
 
     rel = relevance(model)
     record = {"directions": np.round(rel.directions, 4).tolist(), "n_data": np.round(rel.n_data, 2).tolist()}
@@ -281,7 +281,7 @@ HEUR_PENDULUM_RUNS = 10  # as Table I
 
 
 def _heuristic_learner(setting: dict, data, max_iterations: int, penalty: float):
-    from ..heuristics import SectionVI
+    from ..fitted_q.heuristics import SectionVI
 
     method = setting["method"]
     if method == "grid":

@@ -18,6 +18,14 @@ from pathlib import Path
 #: Where records go unless told otherwise: ``data/results`` of the checkout.
 DEFAULT_RESULTS = Path(__file__).resolve().parents[2] / "data" / "results"
 
+#: The versions the committed records were made with: the pip constraints the test command installs.
+CONSTRAINTS = DEFAULT_RESULTS.parent / "constraints.txt"
+
+#: The installed packages whose versions can move a record's numbers: the library's compiled and numerical
+#: dependencies (the others draw, print or schedule).
+RESULT_PACKAGES = ("numpy", "scipy", "numba", "llvmlite", "scikit-learn", "gymnasium", "mujoco", "joblib",
+                   "threadpoolctl")
+
 #: The fields every record has.
 REQUIRED = ("experiment", "setting", "run", "seed", "result", "meta")
 _RUN_FILE = re.compile(r"run_(\d+)\.json")
@@ -100,3 +108,35 @@ def load_records(experiment: str, results_dir=None) -> list[dict]:
     """Every record of an experiment found on disk (no computation); a damaged one raises :class:`RecordError`."""
     root = Path(results_dir if results_dir is not None else default_results_dir()) / experiment
     return [read_record(p) for p in sorted(root.glob("*/run_*.json"))]
+
+
+def constraints_of(results_dir) -> Path:
+    """The constraints file of a records folder: ``constraints.txt`` beside it, else the checkout's."""
+    beside = Path(results_dir).parent / "constraints.txt"
+    return beside if beside.is_file() else CONSTRAINTS
+
+
+def recorded_versions(path) -> dict[str, str]:
+    """``{package: version}`` of a pip constraints file (``name==version`` lines; names lower-cased)."""
+    out = {}
+    for line in Path(path).read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if "==" in line:
+            name, version = line.split("==", 1)
+            out[name.strip().lower().replace("_", "-")] = version.strip()
+    return out
+
+
+def version_differences(recorded: dict[str, str], packages=RESULT_PACKAGES) -> list[str]:
+    """``"numpy 2.2.6 here, 2.4.6 for the records"`` for each of ``packages`` whose running version differs."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = []
+    for name in packages:
+        try:
+            running = version(name)
+        except PackageNotFoundError:
+            running = "not installed"
+        if name in recorded and running != recorded[name]:
+            out.append(f"{name} {running} here, {recorded[name]} for the records")
+    return out

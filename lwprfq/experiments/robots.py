@@ -1,8 +1,8 @@
 """Robots with redundant inputs, where the paper's conclusion points (notebook 07).
 
 MuJoCo's balancing tasks through gymnasium, the force in three levels
-(:class:`~lwprfq.wrappers.DiscreteActions`) and ``n_noise`` irrelevant inputs
-appended (:class:`~lwprfq.wrappers.NoiseInputs`, Table II's test of
+(:class:`~lwprfq.envs.wrappers.DiscreteActions`) and ``n_noise`` irrelevant inputs
+appended (:class:`~lwprfq.envs.wrappers.NoiseInputs`, Table II's test of
 redundancy on a robot):
 
 - ``pendulum``: ``InvertedPendulum-v5`` (a pole on a cart: 4 inputs, 1000
@@ -31,7 +31,7 @@ import functools
 
 import numpy as np
 
-from ..fitted_q import FittedQ
+from ..fitted_q.iteration import FittedQ
 from .paper import make_learner, n_rfs, relevance_record
 from .runner import Group, experiment
 
@@ -66,7 +66,7 @@ def robots_protocol() -> dict:
 
 def robot_env(robot: str, n_noise: int = 0):
     """A factory of the robot's environment with its levels and ``n_noise`` noise inputs."""
-    from ..wrappers import make_robot
+    from ..envs.wrappers import make_robot
 
     if robot not in ROBOTS:
         raise ValueError(f"unknown robot {robot!r}; choose from {tuple(ROBOTS)}")
@@ -78,13 +78,13 @@ def lspi_features(states: np.ndarray):
 
     The robots' observation spaces are unbounded, so the grid spans the
     data, with sigma the spacing of the centres as in
-    :func:`~lwprfq.baselines.box_features`.  An input that never varies in
+    :func:`~lwprfq.fitted_q.baselines.box_features`.  An input that never varies in
     the data (the double pendulum's constraint force, always 0) gets one
     centre.  3^n centres per action for the n varying inputs while that is
     at most ``LSPI_FEATURES`` (n <= 6), else 2^n (the smallest grid that
     still tells each input's halves apart: 256 for 8 inputs).
     """
-    from ..baselines import GaussianRBF
+    from ..fitted_q.baselines import GaussianRBF
 
     low, high = states.min(axis=0), states.max(axis=0)
     varies = high > low
@@ -97,7 +97,7 @@ def make_robot_learner(method: str, data, rng: np.random.Generator, d: float = R
     """One of :data:`METHODS` with the protocol's settings, for the transitions ``data``."""
     if method in LWPR_METHODS:  # the paper's three variants
         return make_learner(method, d, PENALTY, ITERATIONS, GAMMA)
-    from ..baselines import LSPI, ExtraTrees, require_sklearn
+    from ..fitted_q.baselines import LSPI, ExtraTrees, require_sklearn
 
     if method == "trees":
         require_sklearn()
@@ -109,7 +109,7 @@ def make_robot_learner(method: str, data, rng: np.random.Generator, d: float = R
 
 def run_robot(setting: dict, rng: np.random.Generator) -> dict:
     """One run: random episodes of the robot, a method, its greedy policy on 20 new episodes."""
-    from ..gym import evaluate_policy, random_transitions
+    from ..fitted_q.rollouts import evaluate_policy, random_transitions
 
     env = robot_env(setting["robot"], setting["n_noise"])
     data = random_transitions(env, setting["n_trajectories"], seed=rng)
@@ -153,7 +153,7 @@ def _robot_seed(setting: dict) -> tuple:
 
 
 def _runnable(methods) -> tuple:
-    from ..baselines import trees_available
+    from ..fitted_q.baselines import trees_available
 
     return tuple(m for m in methods if m != "trees" or trees_available())
 

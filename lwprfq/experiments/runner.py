@@ -40,9 +40,9 @@ import numpy as np
 from joblib import Parallel, delayed
 from threadpoolctl import threadpool_limits
 
-from .._io import atomic_write
-from .._openblas import check_kernels, pin_kernels
 from .._version import __version__
+from ..utils.io import atomic_write
+from ..utils.openblas import check_kernels, pin_kernels
 from .records import DEFAULT_RESULTS, RecordError, default_results_dir, is_stale, move_aside, read_record, setting_key
 
 #: Fixed entropy of the project's seed tree; every run's seed derives from it.
@@ -209,22 +209,8 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
     protocol = {g.experiment: g.protocol for g in groups}
     summary = {g.experiment: {"found": 0, "stale": 0, "damaged": 0, "computed": 0, "task_seconds": 0.0,
                               "finished": 0.0} for g in groups}
-    tasks, todo = [], []
-    for group in groups:
-        for task in group.tasks():
-            if select is not None and not select(task):
-                continue
-            tasks.append(task)
-            if not _sound(task, group, results_dir, recompute_stale, summary[group.experiment], log):
-                todo.append(task)
-    for experiment, entry in summary.items():
-        if entry["stale"] and not recompute_stale:
-            log(f"{experiment}: {entry['stale']} record(s) made under other protocol constants than this code's "
-                f"(another fingerprint); kept: `python -m lwprfq reproduce --recompute-stale` recomputes them")
-    if announce:
-        for experiment, entry in summary.items():
-            to_compute = sum(t.experiment == experiment for t in todo)
-            log(f"{experiment}: {entry['found']} record(s) found, {to_compute} to compute")
+    tasks, todo = _survey(groups, results_dir, select, recompute_stale, summary, log)
+    _report_survey(summary, todo, recompute_stale, announce, log)
     if required and todo:
         raise MissingRecordsError([record_path(results_dir, t) for t in todo], results_dir)
     todo.sort(key=expected_seconds, reverse=True)  # stable: equal estimates keep their order
@@ -236,6 +222,31 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
         stats.update(summary)
         stats["wall"] = time.perf_counter() - t0
     return [read_record(record_path(results_dir, t)) for t in tasks]
+
+
+def _survey(groups, results_dir, select, recompute_stale, summary, log) -> tuple[list, list]:
+    """The tasks asked for (all, or those ``select`` keeps), and those of them without a sound record."""
+    tasks, todo = [], []
+    for group in groups:
+        for task in group.tasks():
+            if select is not None and not select(task):
+                continue
+            tasks.append(task)
+            if not _sound(task, group, results_dir, recompute_stale, summary[group.experiment], log):
+                todo.append(task)
+    return tasks, todo
+
+
+def _report_survey(summary, todo, recompute_stale, announce, log) -> None:
+    """Log the stale records kept and, if asked, per experiment what was found and what is to compute."""
+    for experiment, entry in summary.items():
+        if entry["stale"] and not recompute_stale:
+            log(f"{experiment}: {entry['stale']} record(s) made under other protocol constants than this code's "
+                f"(another fingerprint); kept: `python -m lwprfq reproduce --recompute-stale` recomputes them")
+    if announce:
+        for experiment, entry in summary.items():
+            to_compute = sum(t.experiment == experiment for t in todo)
+            log(f"{experiment}: {entry['found']} record(s) found, {to_compute} to compute")
 
 
 def _sound(task, group, results_dir, recompute_stale, entry, log) -> bool:

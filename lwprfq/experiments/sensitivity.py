@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..evaluation import average_length, bellman_residual, sample_bellman_residual
+from ..fitted_q.evaluation import average_length, bellman_residual, sample_bellman_residual
 from . import paper
 from .runner import Group, experiment
 

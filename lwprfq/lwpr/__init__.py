@@ -6,7 +6,7 @@
   constant-metric models to new targets; the on-line pass), each behind a small interface.
 """
 
-from ._kernels import W_UPDATE
+from ._learning import W_UPDATE
 from .model import LWPR, ReceptiveFields
 
 __all__ = ["LWPR", "ReceptiveFields", "W_UPDATE"]

@@ -1,6 +1,6 @@
 """The regression update of LANES receptive fields at once, in SIMD lanes.
 
-One field's incremental PLS update (:func:`._kernels.update_regression`)
+One field's incremental PLS update (:func:`._learning.update_regression`)
 is a few hundred scalar loads, stores and flops, bound on one core by how
 many of them issue per cycle.  Fields do not interact in that update, so
 four of them can run in the four lanes of a vector register: this module
@@ -197,7 +197,7 @@ def _span(n, nr, active):
 
 
 @inline
-def _regression(n, lo, hi, nr, ymz, w, buf):
+def _regression(n, lo, hi, nr, ymz, w, buf):  # noqa: C901 - a compiled kernel
     """update_regression in the lanes, x minus its mean in work rows 0 and xres row 0.
 
     Every active lane has the projections below ``lo``, and stores into

@@ -23,7 +23,7 @@ metrics then fill 7 cache lines instead of 50, and ``bench cross10d`` learnt
 1.37x faster than with full matrices of which it read the diagonals (the
 same results bit for bit).
 Kernels that serve both layouts find the row of entry (i, i) with
-``_kernels.diag_row``.
+``_arithmetic.diag_row``.
 """
 
 from __future__ import annotations
@@ -88,12 +88,18 @@ class RFStore:
         self.scal = np.zeros((capacity, N_SCAL))
         self.nreg = np.zeros(capacity, dtype=np.int64)
         self.count = np.zeros(2, dtype=np.int64)
-        self._pack()
+        self.repack()
 
-    def _pack(self) -> None:
-        # every (re)allocation ends here, so a caller holding the tuple that
-        # arrays() returned can tell by identity whether it is still current
+    def repack(self) -> None:
+        """Take the arrays as they are now into :meth:`arrays`, after they were replaced (and drop :attr:`cache`).
+
+        Every (re)allocation ends here, so a caller holding the tuple that
+        ``arrays()`` returned can tell by identity whether it is still current.
+        """
         self._arrays = _ARRAYS(self)
+        #: what a model derives from these fields for its predictions (the trusted fields gathered, their
+        #: derivative maps), each entry ``(key, value)`` with the model's state as its key
+        self.cache = {}
 
     @property
     def n_rfs(self) -> int:
@@ -122,13 +128,13 @@ class RFStore:
             new = np.zeros((new_cap,) + old.shape[1:], dtype=old.dtype)
             new[: self.capacity] = old
             setattr(self, f, new)
-        self._pack()
+        self.repack()
 
     def copy(self) -> "RFStore":
         new = RFStore.__new__(RFStore)
         for f in self.FIELDS:
             setattr(new, f, getattr(self, f).copy())
-        new._pack()
+        new.repack()
         return new
 
     def __getstate__(self):
@@ -141,7 +147,7 @@ class RFStore:
     def __setstate__(self, state):
         for f in self.FIELDS:
             setattr(self, f, np.ascontiguousarray(state[f]))
-        self._pack()
+        self.repack()
         self.reserve(1)
 
     def equals(self, other: "RFStore") -> bool:

@@ -1,4 +1,5 @@
-"""The model files of the LWPR C library (Klanke, Vijayakumar & Schaal), read into :class:`~lwprfq.LWPR`.
+"""The model files of the LWPR C library (Klanke, Vijayakumar & Schaal), as plain data that :class:`~lwprfq.LWPR`
+assembles itself from (:meth:`~lwprfq.LWPR.load`) and writes (:meth:`~lwprfq.LWPR.save`).
 
 ``lwpr_write_binary`` writes, in the machine's byte order (little-endian on
 x86-64), 4-byte ints and 8-byte doubles: the magic ``LWPR``, the format's
@@ -26,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..utils.io import atomic_write
 from . import _layout as L
 
 VERSION = -1  #: the C library's binary format version (``LWPR_BINIO_VERSION``)
@@ -101,8 +103,8 @@ MODEL_FIELDS = (("diag_only", "i"), ("update_D", "i"), ("meta", "i"), ("meta_rat
                 ("init_S2", "s"), ("add_threshold", "s"))
 
 
-def read_binary(path, data: bytes | None = None):
-    """The model in a file written by the C library's ``lwpr_write_binary``, as an :class:`~lwprfq.LWPR`."""
+def read_binary(path, data: bytes | None = None) -> tuple[dict, list]:
+    """``(head, outputs)`` of a file written by the C library's ``lwpr_write_binary`` (see :func:`read`)."""
     path = Path(path)
     r = _Reader(path.read_bytes() if data is None else data, path)
     r.tag(b"LWPR", "the magic number")
@@ -133,7 +135,7 @@ def read_binary(path, data: bytes | None = None):
     r.tag(b"RPWL", "the end of the file")
     if r.pos != len(r.data):
         raise LWPRFileError(path, f"{len(r.data) - r.pos} bytes follow the end mark RPWL")
-    return assemble(path, head, outputs)
+    return checked(path, head, outputs)
 
 
 _SPLIT = [name for name, _ in RF_FIELDS].index("trustworthy")  # the one int among a field's doubles
@@ -192,35 +194,35 @@ def _read_value(r: _Reader, kind: str, n: int, n_out: int, n_reg: int, what: str
     return r.count(what, 0, 1)  # "i": a flag
 
 
-def assemble(path, head: dict, outputs: list):
-    """An :class:`~lwprfq.LWPR` from a file's values: ``head`` the model's, ``outputs`` per output
+def checked(path, head: dict, outputs: list) -> tuple[dict, list]:
+    """``(head, outputs)`` once the kernel is known: ``head`` the model's values, ``outputs`` per output
     ``(n_pruned, fields)``, each field a dict of the statistics of :data:`RF_FIELDS` (matrices indexed
     [row, column], a projection's vector a column)."""
-    from .model import LWPR
+    if head["kernel"] not in (0, 1):
+        raise LWPRFileError(path, f"kernel {head['kernel']} is neither 0 (Gaussian) nor 1 (bisquare)")
+    return head, outputs
 
-    n, n_out, kernel = head["nIn"], head["nOut"], head["kernel"]
-    if kernel not in (0, 1):
-        raise LWPRFileError(path, f"kernel {kernel} is neither 0 (Gaussian) nor 1 (bisquare)")
+
+def parameters(head: dict) -> dict:
+    """The :class:`~lwprfq.LWPR` constructor's arguments that a file's ``head`` gives."""
     scalars = {k: float(head[k]) for k in ("meta_rate", "penalty", "w_gen", "w_prune", "init_lambda",
                                             "final_lambda", "tau_lambda", "init_S2", "add_threshold")}
     diag_only = bool(head["diag_only"])
-    model = LWPR(n, n_out, init_D=np.diagonal(head["init_D"]).copy() if diag_only else head["init_D"],
-                 init_alpha=head["init_alpha"], diag_only=diag_only, update_D=bool(head["update_D"]),
-                 meta=bool(head["meta"]), kernel=KERNELS[kernel], norm_in=head["norm_in"],
-                 norm_out=head["norm_out"], **scalars)
-    try:
-        model._reset(n, n_out)
-    except ValueError as err:
-        raise LWPRFileError(path, f"its parameters are not a valid model: {err}") from None
-    for store, (n_pruned, fields) in zip(model.stores_, outputs):
-        store.reserve(len(fields))
-        for k, field in enumerate(fields):
-            _into_store(store, k, field, n, diag_only)
-        store.count[L.N_RFS], store.count[L.N_PRUNED] = len(fields), n_pruned
-        store._pack()
-    model.n_data_ = int(head["n_data"])
-    model.mean_x_, model.var_x_, model.name_ = head["mean_x"], head["var_x"], head["name"]
-    return model
+    return dict(n_in=head["nIn"], n_out=head["nOut"],
+                init_D=np.diagonal(head["init_D"]).copy() if diag_only else head["init_D"],
+                init_alpha=head["init_alpha"], diag_only=diag_only, update_D=bool(head["update_D"]),
+                meta=bool(head["meta"]), kernel=KERNELS[head["kernel"]], norm_in=head["norm_in"],
+                norm_out=head["norm_out"], **scalars)
+
+
+def fill_store(store, n_pruned: int, fields: list, diag_only: bool) -> None:
+    """A file's fields of one output into an empty :class:`~lwprfq.lwpr._layout.RFStore`."""
+    n = store.vec.shape[2]
+    store.reserve(len(fields))
+    for k, field in enumerate(fields):
+        _into_store(store, k, field, n, diag_only)
+    store.count[L.N_RFS], store.count[L.N_PRUNED] = len(fields), n_pruned
+    store.repack()
 
 
 def _into_store(store, k: int, field: dict, n: int, diag_only: bool) -> None:
@@ -240,8 +242,8 @@ def _into_store(store, k: int, field: dict, n: int, diag_only: bool) -> None:
             target[slot] = value
 
 
-def read_xml(path, text: bytes | None = None):
-    """The model in a file written by the C library's ``lwpr_write_xml``, as an :class:`~lwprfq.LWPR`.
+def read_xml(path, text: bytes | None = None) -> tuple[dict, list]:
+    """``(head, outputs)`` of a file written by the C library's ``lwpr_write_xml`` (see :func:`read`).
 
     The C library writes its numbers with six decimals, so a model read from
     its XML predicts what that file means, not what the model that wrote it
@@ -264,32 +266,39 @@ def read_xml(path, text: bytes | None = None):
     values = _named(path, root, "<LWPR>")
     for name, kind in (("n_data", "n"), ("mean_x", "v"), ("var_x", "v")) + MODEL_FIELDS:
         head[name] = _xml_value(path, values, name, kind, n, n_out, 0, "the model")
+    subs = _submodels(path, root, n_out)
+    return checked(path, head, [_xml_output(path, subs[o], o, n, n_out) for o in range(n_out)])
+
+
+def _submodels(path, root, n_out: int) -> dict:
+    """The ``<SubModel>`` of each output: one each, none missing, none repeated."""
     subs = {}
     for sub in root.findall("SubModel"):
         o = _attr_int(path, sub, "out_dim", "<SubModel>")
         if not 0 <= o < n_out or o in subs:
             raise LWPRFileError(path, f"<SubModel out_dim='{o}'> is not one of the {n_out} outputs, or repeats one")
         subs[o] = sub
-    outputs = []
     for o in range(n_out):
         if o not in subs:
             raise LWPRFileError(path, f"no <SubModel> for output {o}")
-        fields = []
-        for k, rf in enumerate(subs[o].findall("ReceptiveField")):
-            where = f"output {o}, field {k}"
-            n_reg = _attr_int(path, rf, "nReg", f"<ReceptiveField> of {where}")
-            if not 1 <= n_reg <= n:
-                raise LWPRFileError(path, f"{where}: nReg is {n_reg}, not in [1, {n}]")
-            named = _named(path, rf, where)
-            fields.append({name: _xml_value(path, named, name, kind, n, n_out, n_reg, where)
-                           for name, kind in RF_FIELDS})
-        declared = _attr_int(path, subs[o], "numRFS", "<SubModel>")
-        if declared != len(fields):
-            raise LWPRFileError(path, f"output {o} declares {declared} fields and holds {len(fields)}")
-        n_pruned = _xml_value(path, _named(path, subs[o], f"output {o}"), "n_pruned", "n", n, n_out, 0,
-                              f"output {o}")
-        outputs.append((n_pruned, fields))
-    return assemble(path, head, outputs)
+    return subs
+
+
+def _xml_output(path, sub, o: int, n: int, n_out: int) -> tuple[int, list]:
+    """``(n_pruned, fields)`` of output ``o``'s ``<SubModel>``."""
+    fields = []
+    for k, rf in enumerate(sub.findall("ReceptiveField")):
+        where = f"output {o}, field {k}"
+        n_reg = _attr_int(path, rf, "nReg", f"<ReceptiveField> of {where}")
+        if not 1 <= n_reg <= n:
+            raise LWPRFileError(path, f"{where}: nReg is {n_reg}, not in [1, {n}]")
+        named = _named(path, rf, where)
+        fields.append({name: _xml_value(path, named, name, kind, n, n_out, n_reg, where) for name, kind in RF_FIELDS})
+    declared = _attr_int(path, sub, "numRFS", "<SubModel>")
+    if declared != len(fields):
+        raise LWPRFileError(path, f"output {o} declares {declared} fields and holds {len(fields)}")
+    n_pruned = _xml_value(path, _named(path, sub, f"output {o}"), "n_pruned", "n", n, n_out, 0, f"output {o}")
+    return n_pruned, fields
 
 
 def _attr_int(path, element, attribute: str, where: str) -> int:
@@ -327,8 +336,14 @@ def _xml_value(path, named: dict, name: str, kind: str, n: int, n_out: int, n_re
     return np.array(numbers).reshape(shape)
 
 
-def load(path):
-    """A model file of the C library, binary or XML, told apart by its content."""
+def read(path) -> tuple[dict, list]:
+    """A model file of the C library, binary or XML (told apart by its content), as ``(head, outputs)``.
+
+    ``head`` holds the model's values under the C library's names (``nIn``,
+    ``kernel``, ``init_D``, ...), ``outputs`` per output ``(n_pruned, fields)``
+    (see :func:`checked`): plain data, which :meth:`LWPR.load
+    <lwprfq.LWPR.load>` assembles into a model.
+    """
     path = Path(path)
     data = path.read_bytes()  # FileNotFoundError for a missing file, as open() gives
     if data[:4] == b"LWPR":
@@ -349,58 +364,52 @@ def _diagonal_metric(values: np.ndarray, off: np.ndarray) -> np.ndarray:
     return m
 
 
-def extract(model) -> tuple[dict, list]:
-    """``(head, outputs)`` of a fitted model, as :func:`assemble` takes them (the inverse of reading).
-
-    With ``diag_only`` the off-diagonal entries the C library keeps but never
-    changes come back as it sets them: 0 in D, M and h, ``init_alpha`` in
-    alpha, ``log(init_alpha + 1e-10)`` above the diagonal of b (0 below).
-    A model that was not read from a C file has no model-level ``mean_x`` and
-    ``var_x`` (lwprfq does not keep them): they are written as zeros.
-    """
-    model._require_fitted()
-    checked = model._ensure_checked()
-    n, n_out = model.n_in_, model.n_out_
-    par, init = checked["par"], checked["init"]
-    diag_only = model._diag_only_fitted
-    head = {"nIn": n, "nOut": n_out, "kernel": KERNELS.index(model.kernel), "name": getattr(model, "name_", ""),
-            "n_data": int(model.n_data_), "mean_x": getattr(model, "mean_x_", np.zeros(n)),
-            "var_x": getattr(model, "var_x_", np.zeros(n)), "diag_only": int(diag_only),
-            "update_D": int(bool(model.update_D)), "meta": int(bool(model.meta)), "meta_rate": par[L.META_RATE],
-            "penalty": par[L.PENALTY], "init_alpha": init[L.INIT_ALPHA], "norm_in": checked["norm_in"],
-            "norm_out": checked["norm_out"], "init_D": init[L.INIT_D], "init_M": init[L.INIT_M]}
+def head_of(values: dict, par: np.ndarray, init: np.ndarray) -> dict:
+    """A file's ``head`` from a model's ``values`` (``nIn``, ``nOut``, ``kernel`` by name, ``name``,
+    ``n_data``, ``mean_x``, ``var_x``, ``diag_only``, ``update_D``, ``meta``, ``norm_in``, ``norm_out``) and
+    its validated parameter arrays ``par`` and ``init`` (see :mod:`._layout`)."""
+    head = dict(values, kernel=KERNELS.index(values["kernel"]), meta_rate=par[L.META_RATE],
+                penalty=par[L.PENALTY], init_alpha=init[L.INIT_ALPHA], init_D=init[L.INIT_D], init_M=init[L.INIT_M])
     for name, slot in (("w_gen", L.W_GEN), ("w_prune", L.W_PRUNE), ("init_lambda", L.INIT_LAMBDA),
                        ("final_lambda", L.FINAL_LAMBDA), ("tau_lambda", L.TAU_LAMBDA), ("init_S2", L.INIT_S2),
                        ("add_threshold", L.ADD_THRESHOLD)):
         head[name] = float(par[slot])
+    return head
+
+
+def store_fields(store, init: np.ndarray, diag_only: bool) -> tuple[int, list]:
+    """``(n_pruned, fields)`` of one output's store, as a file holds them (the inverse of :func:`fill_store`).
+
+    With ``diag_only`` the off-diagonal entries the C library keeps but never
+    changes come back as it sets them: 0 in D, M and h, ``init_alpha`` in
+    alpha, ``log(init_alpha + 1e-10)`` above the diagonal of b (0 below).
+    """
+    n = store.vec.shape[2]
     zeros = np.zeros((n, n))
     log_alpha = np.triu(np.log(init[L.INIT_ALPHA] + 1e-10))
     off = {"D": zeros, "M": zeros, "h": zeros, "alpha": init[L.INIT_ALPHA], "b": log_alpha}
-    outputs = []
-    for store in model.stores_:
-        fields = []
-        for k in range(store.n_rfs):
-            n_reg = int(store.nreg[k])
-            field = {}
-            for name, (array, slot) in _STORE.items():
-                value = getattr(store, array)[k]
-                if array == "mat":
-                    field[name] = _diagonal_metric(value[slot, 0], off[name]) if diag_only else value[slot].copy()
-                elif array == "pvec":
-                    field[name] = value[slot, :n_reg].T.copy()
-                elif array == "proj":
-                    field[name] = value[slot, :n_reg].copy()
-                else:
-                    field[name] = value[slot].copy() if array == "vec" else float(value[slot])
-            field["trustworthy"] = int(field["trustworthy"])
-            fields.append(field)
-        outputs.append((int(store.count[L.N_PRUNED]), fields))
-    return head, outputs
+    fields = []
+    for k in range(store.n_rfs):
+        n_reg = int(store.nreg[k])
+        field = {}
+        for name, (array, slot) in _STORE.items():
+            value = getattr(store, array)[k]
+            if array == "mat":
+                field[name] = _diagonal_metric(value[slot, 0], off[name]) if diag_only else value[slot].copy()
+            elif array == "pvec":
+                field[name] = value[slot, :n_reg].T.copy()
+            elif array == "proj":
+                field[name] = value[slot, :n_reg].copy()
+            else:
+                field[name] = value[slot].copy() if array == "vec" else float(value[slot])
+        field["trustworthy"] = int(field["trustworthy"])
+        fields.append(field)
+    return int(store.count[L.N_PRUNED]), fields
 
 
-def write_binary(model, path) -> None:
-    """Write ``model`` as the C library's ``lwpr_write_binary`` does (its ``lwpr_read_binary`` reads it)."""
-    head, outputs = extract(model)
+def write_binary(head: dict, outputs: list, path) -> None:
+    """Write a model's ``(head, outputs)`` as the C library's ``lwpr_write_binary`` does (its
+    ``lwpr_read_binary`` reads it)."""
     n, n_out = head["nIn"], head["nOut"]
     name = head["name"].encode("latin-1")
     parts = [b"LWPR", struct.pack("<4i", VERSION, n, n_out, head["kernel"]), struct.pack("<i", len(name)), name,
@@ -427,14 +436,13 @@ def _binary_value(value, kind: str) -> bytes:
     return _doubles(np.atleast_1d(value))
 
 
-def write_xml(model, path) -> None:
-    """Write ``model`` as the C library's ``lwpr_write_xml`` lays it out, but with every digit.
+def write_xml(head: dict, outputs: list, path) -> None:
+    """Write a model's ``(head, outputs)`` as the C library's ``lwpr_write_xml`` lays it out, but with every digit.
 
     The C library writes six decimals; here each number is the shortest text
     that reads back as the same double, so that a model read from this file
     is the one written, bit for bit (and the C library's reader takes it).
     """
-    head, outputs = extract(model)
     kernel = ("Gaussian", "BiSquare")[head["kernel"]]
     name = f"name='{head['name']}' " if head["name"] else ""
     lines = ["<?xml version='1.0' encoding='US-ASCII' ?>",
@@ -469,15 +477,13 @@ def _xml_element(level: int, name: str, value, kind: str) -> list[str]:
 
 
 def _atomic(path, data: bytes) -> None:
-    from .._io import atomic_write
-
     atomic_write(Path(path), lambda fh: fh.write(data))
 
 
-def save(model, path, format: str | None = None) -> None:
-    """Write ``model`` in one of the C library's formats: ``"xml"``, or ``"binary"`` (the default unless the
-    file's suffix is ``.xml``)."""
+def write(head: dict, outputs: list, path, format: str | None = None) -> None:
+    """Write a model's ``(head, outputs)`` in one of the C library's formats: ``"xml"``, or ``"binary"`` (the
+    default unless the file's suffix is ``.xml``)."""
     fmt = format if format is not None else ("xml" if Path(path).suffix.lower() == ".xml" else "binary")
     if fmt not in ("binary", "xml"):
         raise ValueError(f"format must be 'binary' or 'xml', got {format!r}")
-    (write_xml if fmt == "xml" else write_binary)(model, path)
+    (write_xml if fmt == "xml" else write_binary)(head, outputs, path)

@@ -23,25 +23,23 @@ square root at 0); here it is 0, the one-sided limit of a minimum.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from . import _kernels as K
+from . import _arithmetic as arithmetic
 from . import _layout as L
+from . import _prediction as prediction
+
+inline, jit = arithmetic.inline, arithmetic.jit
 
 
 def field_maps(store, gathered: tuple, n_in: int) -> tuple:
-    """The trusted fields' arrays the kernels read: centre, metric, beta0, slope, mean, and for the bounds
-    the projections' linear maps, coefficients, SSs2, Gamma and counts.
+    """The trusted fields' arrays the kernels read: centre, metric, the field table (beta0, slope, mean: see
+    :mod:`._arithmetic`), and for the bounds the projections' linear maps, SSs2, Gamma and counts.
 
-    ``gathered`` is the store's ``gather_trusted`` tuple, which predict already caches (``LWPR._gathered``).
+    ``gathered`` is the store's ``gather_trusted`` tuple, which predict already caches (``store.cache``).
     """
     keep, centre, metric, *_, table = gathered
     T = keep.size
-    beta0 = np.ascontiguousarray(table[:, 0])
-    slope = np.ascontiguousarray(table[:, 1:1 + 2 * n_in:2])
-    mean = np.ascontiguousarray(table[:, 2:2 + 2 * n_in:2])
     maps = np.zeros((T, n_in, n_in))  # row j: ds_j/dx
-    beta = np.zeros((T, n_in))
     ss2 = np.ones((T, n_in))
     gamma = np.zeros(T)
     n_used = np.zeros(T, dtype=np.int64)
@@ -54,21 +52,47 @@ def field_maps(store, gathered: tuple, n_in: int) -> tuple:
         for j in range(nu):
             maps[t, j] = store.pvec[k, L.U, j] @ residual
             residual = residual - np.outer(store.pvec[k, L.P, j], maps[t, j])
-        beta[t, :nu] = store.proj[k, L.BETA, :nu]
         ss2[t, :nu] = store.proj[k, L.SS2, :nu]
         gamma[t] = store.proj[k, L.SUM_ECV2, nu - 1] / (store.proj[k, L.SUM_W, nu - 1] - store.scal[k, L.SSP])
-    return centre, metric, beta0, slope, mean, maps, beta, ss2, gamma, n_used
+    return centre, metric, table, maps, ss2, gamma, n_used
 
 
-@njit(cache=True, nogil=True)
-def derivative_rows(Xn, cutoff, bisquare, centre, metric, beta0, slope, mean, maps, ss2, gamma, n_used,
+@inline
+def field_terms(n_in, x, t, centre, metric, table, q_cut, cutoff, kernel, Dx):
+    """Field t at x: (w, dw/dq, d2w/dq2, y_t), with D (x - c) left in ``Dx``; w = 0 where it is not active.
+
+    The distance, activation, cutoff and affine prediction of
+    :mod:`._arithmetic`, as prediction computes them, so a derivative's
+    y is predict's to the bit.
+    """
+    q = 0.0
+    for i in range(n_in):
+        row = arithmetic.metric_row(n_in, x, t, centre, metric, i)
+        Dx[i] = row
+        q += (x[i] - centre[t, i]) * row
+    if q >= q_cut:  # beyond it no field passes the cutoff: the exp is skipped
+        return 0.0, 0.0, 0.0, 0.0
+    w, dwdq, ddw = arithmetic.activation(q, kernel)
+    if not w > cutoff:
+        return 0.0, 0.0, 0.0, 0.0
+    return w, dwdq, ddw, arithmetic.affine_prediction(n_in, x, t, table)
+
+
+@inline
+def add_gradient(n_in, t, w, dwdq, yk, Dx, table, dW, dN):
+    """Field t's terms of the gradients of W = sum w and N = sum w y_t: dw = 2 w'(q) D (x - c)."""
+    for i in range(n_in):
+        dW[i] += 2.0 * dwdq * Dx[i]
+        dN[i] += yk * 2.0 * dwdq * Dx[i] + w * arithmetic.table_slope(table, t, i)
+
+
+@jit
+def derivative_rows(Xn, cutoff, kernel, centre, metric, table, maps, ss2, gamma, n_used,  # noqa: C901 - a compiled kernel
                     want_conf, want_hess, y, J, conf, Jconf, H):  # pragma: no cover - compiled
     """y, J (and conf, Jconf; H) of one output at every normalised row of ``Xn``, in normalised units."""
     n, n_in = Xn.shape
     T = centre.shape[0]
-    # beyond this q no field passes the cutoff: skip the exp (a margin keeps the exact test below decisive)
-    q_cut = (4.0 * (1.0 - np.sqrt(cutoff)) if bisquare else -2.0 * np.log(cutoff)) * (1.0 + 1e-9) + 1e-12
-    xc = np.empty(n_in)
+    q_cut = arithmetic.q_limit(cutoff, kernel)
     Dx = np.empty(n_in)
     dW = np.empty(n_in)
     dN = np.empty(n_in)
@@ -87,51 +111,26 @@ def derivative_rows(Xn, cutoff, bisquare, centre, metric, beta0, slope, mean, ma
         d2W[:, :] = 0.0
         d2N[:, :] = 0.0
         for t in range(T):
-            q = 0.0
-            for i in range(n_in):
-                xc[i] = x[i] - centre[t, i]
-            for i in range(n_in):
-                acc = 0.0
-                for j in range(n_in):
-                    acc += metric[t, i, j] * xc[j]
-                Dx[i] = acc
-                q += xc[i] * acc
-            if not q < q_cut:
+            w, dwdq, ddw, yk = field_terms(n_in, x, t, centre, metric, table, q_cut, cutoff, kernel, Dx)
+            if w == 0.0:
                 continue
-            if bisquare:
-                u = 1.0 - 0.25 * q
-                if u < 0.0:
-                    continue
-                w = u * u
-                dwdq = -0.5 * u
-                ddw = 0.125
-            else:
-                w = np.exp(-0.5 * q)
-                dwdq = -0.5 * w
-                ddw = 0.25 * w
-            if not w > cutoff:
-                continue
-            yk = beta0[t]
-            for i in range(n_in):
-                yk += slope[t, i] * (x[i] - mean[t, i])
             W += w
             Nsum += w * yk
-            for i in range(n_in):
-                dW[i] += 2.0 * dwdq * Dx[i]
-                dN[i] += yk * 2.0 * dwdq * Dx[i] + w * slope[t, i]
+            add_gradient(n_in, t, w, dwdq, yk, Dx, table, dW, dN)
             if want_conf:
                 nu = n_used[t]
                 s_s2 = 0.0
                 for j in range(nu):
                     sj = 0.0
                     for i in range(n_in):
-                        sj += maps[t, j, i] * (x[i] - mean[t, i])
+                        sj += maps[t, j, i] * (x[i] - arithmetic.table_mean(table, t, i))
                     s[j] = sj
                     s_s2 += sj * sj / ss2[t, j]
                 sigma2 = gamma[t] * (1.0 + w * s_s2)
                 R += w * (sigma2 + yk * yk)
                 for i in range(n_in):
-                    acc = (sigma2 + yk * yk + w * gamma[t] * s_s2) * 2.0 * dwdq * Dx[i] + 2.0 * w * yk * slope[t, i]
+                    slope = arithmetic.table_slope(table, t, i)
+                    acc = (sigma2 + yk * yk + w * gamma[t] * s_s2) * 2.0 * dwdq * Dx[i] + 2.0 * w * yk * slope
                     for j in range(nu):
                         acc += w * gamma[t] * w * 2.0 * s[j] / ss2[t, j] * maps[t, j, i]
                     dR[i] += acc
@@ -140,7 +139,8 @@ def derivative_rows(Xn, cutoff, bisquare, centre, metric, beta0, slope, mean, ma
                     for j in range(n_in):
                         d2w = 4.0 * ddw * Dx[i] * Dx[j] + 2.0 * dwdq * metric[t, i, j]
                         d2W[i, j] += d2w
-                        d2N[i, j] += yk * d2w + 2.0 * dwdq * (slope[t, i] * Dx[j] + Dx[i] * slope[t, j])
+                        d2N[i, j] += yk * d2w + 2.0 * dwdq * (arithmetic.table_slope(table, t, i) * Dx[j]
+                                                              + Dx[i] * arithmetic.table_slope(table, t, j))
         if W > 0.0:
             yr = Nsum / W
             y[r] = yr
@@ -168,27 +168,14 @@ def derivative_rows(Xn, cutoff, bisquare, centre, metric, beta0, slope, mean, ma
                 H[r, :, :] = 0.0
 
 
-@njit(cache=True, nogil=True)
-def max_activation_rows(Xn, centre, metric, bisquare, out):  # pragma: no cover - compiled
+@jit
+def max_activation_rows(Xn, centre, metric, kernel, out):  # pragma: no cover - compiled
     """The largest activation of any field (trusted or not) at every normalised row of ``Xn``."""
     n, n_in = Xn.shape
-    xc = np.empty(n_in)
     for r in range(n):
         best = 0.0
         for t in range(centre.shape[0]):
-            for i in range(n_in):
-                xc[i] = Xn[r, i] - centre[t, i]
-            q = 0.0
-            for i in range(n_in):
-                acc = 0.0
-                for j in range(n_in):
-                    acc += metric[t, i, j] * xc[j]
-                q += xc[i] * acc
-            if bisquare:
-                u = 1.0 - 0.25 * q
-                w = u * u if u > 0.0 else 0.0
-            else:
-                w = np.exp(-0.5 * q)
+            w = arithmetic.activation(arithmetic.full_distance(n_in, Xn[r], t, centre, metric), kernel)[0]
             if w > best:
                 best = w
         out[r] = best
@@ -207,50 +194,28 @@ def all_fields(store, n_in: int) -> tuple:
     return centre, metric
 
 
-@njit(cache=True, nogil=True)
-def jacobian_row(X, cutoff, bisquare, centre, metric, table, J):  # pragma: no cover - compiled
+@jit
+def jacobian_row(X, cutoff, kernel, centre, metric, table, J):  # pragma: no cover - compiled
     """The prediction (returned) and its Jacobian (into ``J[0]``) at the one normalised row of ``X``.
 
     The one-row path of ``predict_jacobian`` (through :func:`jacobian_one`):
-    the arithmetic of :func:`derivative_rows` without bounds or Hessian, on
-    the arrays ``predict`` already gathers (``table``: beta0, then the pairs
-    (slope_i, mean_i)).
+    :func:`derivative_rows`' sums without bounds or Hessian, from the same
+    helpers, on the arrays ``predict`` already gathers.
     """
     n_in = X.shape[1]
-    q_cut = (4.0 * (1.0 - np.sqrt(cutoff)) if bisquare else -2.0 * np.log(cutoff)) * (1.0 + 1e-9) + 1e-12
+    q_cut = arithmetic.q_limit(cutoff, kernel)
     W = 0.0
     Nsum = 0.0
     work = np.zeros(3 * n_in)  # dW, dN, then D (x - c): one allocation, as the call is a controller's
     dW, dN, Dx = work[:n_in], work[n_in:2 * n_in], work[2 * n_in:]
+    x = X[0]
     for t in range(centre.shape[0]):
-        q = 0.0
-        for i in range(n_in):
-            acc = 0.0
-            for j in range(n_in):
-                acc += metric[t, i, j] * (X[0, j] - centre[t, j])
-            Dx[i] = acc
-            q += (X[0, i] - centre[t, i]) * acc
-        if not q < q_cut:
+        w, dwdq, _, yk = field_terms(n_in, x, t, centre, metric, table, q_cut, cutoff, kernel, Dx)
+        if w == 0.0:
             continue
-        if bisquare:
-            u = 1.0 - 0.25 * q
-            if u < 0.0:
-                continue
-            w = u * u
-            dwdq = -0.5 * u
-        else:
-            w = np.exp(-0.5 * q)
-            dwdq = -0.5 * w
-        if not w > cutoff:
-            continue
-        yk = table[t, 0]
-        for i in range(n_in):
-            yk += table[t, 1 + 2 * i] * (X[0, i] - table[t, 2 + 2 * i])
         W += w
         Nsum += w * yk
-        for i in range(n_in):
-            dW[i] += 2.0 * dwdq * Dx[i]
-            dN[i] += yk * 2.0 * dwdq * Dx[i] + w * table[t, 1 + 2 * i]
+        add_gradient(n_in, t, w, dwdq, yk, Dx, table, dW, dN)
     if W > 0.0:
         y = Nsum / W
         for i in range(n_in):
@@ -261,7 +226,7 @@ def jacobian_row(X, cutoff, bisquare, centre, metric, table, J):  # pragma: no c
     return 0.0
 
 
-@njit(cache=True, nogil=True)
+@jit
 def jacobian_one(X, cutoff, buf, J):  # pragma: no cover - compiled
     """:func:`jacobian_row` from the buffer of predict's one-row path (``pack_one_row``); NaN if X is not finite.
 
@@ -272,5 +237,5 @@ def jacobian_one(X, cutoff, buf, J):  # pragma: no cover - compiled
     for i in range(n_in):
         if not np.isfinite(X[0, i]):
             return np.nan
-    par, centre, metric, _, _, table = K.unpack_one_row(buf, n_in)
-    return jacobian_row(X, cutoff, par[L.KERNEL] == L.BISQUARE, centre, metric, table, J)
+    par, centre, metric, _, _, table = prediction.unpack_one_row(buf, n_in)
+    return jacobian_row(X, cutoff, int(par[L.KERNEL]), centre, metric, table, J)

@@ -7,11 +7,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_float_array, as_generator, check_number
-from ..exceptions import not_fitted
-from . import _kernels as K
+from ..utils.exceptions import not_fitted
+from ..utils.validation import as_float_array, as_generator, check_number
+from . import _arithmetic as arithmetic
 from . import _layout as L
-from .derivatives import jacobian_one
+from . import _learning as learning
+from . import _prediction as prediction
+from . import cformat
+from .derivatives import all_fields, derivative_rows, field_maps, jacobian_one, max_activation_rows
 
 _KERNELS = {"gaussian": L.GAUSSIAN, "bisquare": L.BISQUARE}
 _FLOAT64 = np.dtype(np.float64)
@@ -142,7 +145,7 @@ class LWPR:
 
     >>> import numpy as np
     >>> from lwprfq import LWPR
-    >>> from lwprfq.datasets import cross2d, cross_data
+    >>> from lwprfq.lwpr.datasets import cross2d, cross_data
     >>> X, y = cross_data(500, seed=0)
     >>> model = LWPR(2, init_D=50.0, init_alpha=250.0, w_gen=0.2).fit(X, y, n_epochs=20, shuffle=True,
     ...                                                               random_state=0)
@@ -300,7 +303,7 @@ class LWPR:
                 if len(_CHECKED) >= 64:
                     _CHECKED.clear()
                 _CHECKED[key] = checked
-        return {**checked, "scratch": K.new_scratch(n_in), "no_rows": np.zeros((0, n_in))}
+        return {**checked, "scratch": learning.new_scratch(n_in), "no_rows": np.zeros((0, n_in))}
 
     def _validate_params(self, n_in: int, n_out: int) -> dict:
         n = n_in
@@ -334,7 +337,7 @@ class LWPR:
             "init": init,
             "norm_in": norm_in,
             "norm_out": norm_out,
-            "dims": K.dims(n),
+            "dims": arithmetic.dims(n),
             "unit_norm": bool(np.all(norm_in == 1.0) and np.all(norm_out == 1.0)),
         }
 
@@ -479,9 +482,18 @@ class LWPR:
         (a ``ValueError``) naming the file and what is wrong; a missing one
         ``FileNotFoundError``.
         """
-        from .cformat import load
-
-        return load(path)
+        head, outputs = cformat.read(path)
+        model = cls(**cformat.parameters(head))
+        n, n_out = head["nIn"], head["nOut"]
+        try:
+            model._reset(n, n_out)
+        except ValueError as err:
+            raise cformat.LWPRFileError(path, f"its parameters are not a valid model: {err}") from None
+        for store, (n_pruned, fields) in zip(model.stores_, outputs):
+            cformat.fill_store(store, n_pruned, fields, model._diag_only_fitted)
+        model.n_data_ = int(head["n_data"])
+        model.mean_x_, model.var_x_, model.name_ = head["mean_x"], head["var_x"], head["name"]
+        return model
 
     def save(self, path, format: str | None = None) -> None:
         """Write the model in a format of the LWPR C library, which that library reads.
@@ -495,10 +507,21 @@ class LWPR:
             (``lwpr_write_binary``'s layout).  Unlike the C library's XML,
             ours writes every digit: a model read back from it is the one
             saved, bit for bit.
-        """
-        from .cformat import save
 
-        save(self, path, format)
+        A model that was not read from a C file has no model-level ``mean_x``
+        and ``var_x`` (lwprfq does not keep them): they are written as zeros.
+        """
+        self._require_fitted()
+        checked = self._ensure_checked()
+        n = self.n_in_
+        values = {"nIn": n, "nOut": self.n_out_, "kernel": self.kernel, "name": getattr(self, "name_", ""),
+                  "n_data": int(self.n_data_), "mean_x": getattr(self, "mean_x_", np.zeros(n)),
+                  "var_x": getattr(self, "var_x_", np.zeros(n)), "diag_only": int(self._diag_only_fitted),
+                  "update_D": int(bool(self.update_D)), "meta": int(bool(self.meta)),
+                  "norm_in": checked["norm_in"], "norm_out": checked["norm_out"]}
+        head = cformat.head_of(values, checked["par"], checked["init"])
+        outputs = [cformat.store_fields(store, checked["init"], self._diag_only_fitted) for store in self.stores_]
+        cformat.write(head, outputs, path, format)
 
     def __getstate__(self):
         state = dict(self.__dict__)
@@ -512,7 +535,7 @@ class LWPR:
             for store in self.stores_:  # pickled before the diagonal layout: keep the diagonals
                 if store.mat.shape[2] > 1:
                     store.mat = np.ascontiguousarray(np.diagonal(store.mat, axis1=2, axis2=3)[:, :, None, :])
-                    store._pack()
+                    store.repack()
 
     # ------------------------------------------------------------------
     # learning
@@ -550,7 +573,7 @@ class LWPR:
         ):
             # the kernel checks finiteness and room before it changes anything;
             # on either failure the general path below redoes the call and says why
-            status, yp = K.update_single(call.dims, x, y, *call.args)
+            status, yp = learning.update_single(call.dims, x, y, *call.args)
             if status == 0:
                 state = self.__dict__  # skips __setattr__, but does what it does for n_data_:
                 state["n_data_"] += 1
@@ -571,10 +594,10 @@ class LWPR:
         checked = self._ensure_checked()
         if self.n_out_ != 1:
             return self._learn(x[None, :], y[None, :])[0]
-        status, yp = K.update_single(checked["dims"], x, float(y[0]), *self._single_call(checked).args)
+        status, yp = learning.update_single(checked["dims"], x, float(y[0]), *self._single_call(checked).args)
         if status == 2:
             self.stores_[0].reserve(1)
-            status, yp = K.update_single(checked["dims"], x, float(y[0]), *self._single_call(checked).args)
+            status, yp = learning.update_single(checked["dims"], x, float(y[0]), *self._single_call(checked).args)
         if status != 0:  # as_float_array has checked finiteness: not reached
             raise RuntimeError(f"update_single returned status {status} on checked input")
         self.n_data_ += 1
@@ -586,7 +609,7 @@ class LWPR:
         call = checked.get("single")
         if call is None or call.arrays is not arrays:
             args = (checked["norm_in"], checked["norm_out"][0], *arrays, checked["par"], checked["init"],
-                    K.new_single_work(self.n_in_))
+                    learning.new_single_work(self.n_in_))
             call = checked["single"] = _SingleCall(checked["dims"], (self.n_in_,), arrays, args)
         return call
 
@@ -674,8 +697,8 @@ class LWPR:
             row = 0
             while row < X.shape[0]:
                 store.reserve(1)
-                row = K.update_rows(checked["dims"], Xn, yo, row, *store.arrays(), checked["par"], checked["init"], out,
-                                    *checked["scratch"], row_D)
+                row = learning.update_rows(checked["dims"], Xn, yo, row, *store.arrays(), checked["par"],
+                                           checked["init"], out, *checked["scratch"], row_D)
             yp[:, o] = out
         self.n_data_ += X.shape[0]
         return yp * checked["norm_out"]
@@ -694,14 +717,13 @@ class LWPR:
         key = (id(self.stores_), self.n_data_)
         out = []
         for st in self.stores_:
-            cached = getattr(st, "_gathered", None)
+            cached = st.cache.get("gathered")
             if cached is None or cached[0] != key:
-                cached = (key, K.gather_trusted(*st.arrays()))
-                st._gathered = cached
+                cached = st.cache["gathered"] = (key, prediction.gather_trusted(*st.arrays()))
             out.append(cached[1])
         return out
 
-    def predict(self, X, return_conf: bool = False, cutoff: float = 0.001):
+    def predict(self, X, return_conf: bool = False, cutoff: float = 0.001, check_input: bool = True):
         """Predict every row of X (eq. 9 of the paper).
 
         Parameters
@@ -711,6 +733,13 @@ class LWPR:
             Also return the confidence bounds (one standard deviation).
         cutoff : float, default=0.001
             RFs activated at or below this are ignored.
+        check_input : bool, default=True
+            False skips the checks of ``X`` and ``cutoff``, as scikit-learn's
+            trees allow: for a caller that has checked them once (Fitted-Q
+            asks every action's model about the same checked states in every
+            step of every rollout, where the checks would cost more than the
+            prediction).  ``X`` must then be a finite float64 array of shape
+            (n, n_in) and ``cutoff`` a float in [0, 1); nothing says so otherwise.
 
         Returns
         -------
@@ -724,9 +753,11 @@ class LWPR:
         if (one is not None and not return_conf and type(X) is np.ndarray and X.dtype is _FLOAT64
                 and X.shape == one[0] and type(cutoff) is float and 0.0 <= cutoff < 1.0 and X.flags.c_contiguous):
             out = np.empty(1)
-            if K.predict_packed_row(one[1], X, cutoff, one[2], out):
+            if prediction.predict_packed_row(one[1], X, cutoff, one[2], out):
                 return out
             # a row that is not finite: the general path below says so
+        if not check_input:
+            return self._predict_checked(X, return_conf, cutoff)
         self._require_fitted()
         X = self._check_X(X)
         cutoff = check_number(cutoff, "cutoff", low=0.0, high=1.0, high_open=True)
@@ -737,14 +768,14 @@ class LWPR:
     def _prepare_one_row(self) -> None:
         """Build the one-row paths of :meth:`predict` and :meth:`predict_jacobian` for the model's current state.
 
-        One buffer serves both (:func:`~lwprfq.lwpr._kernels.pack_one_row`);
+        One buffer serves both (:func:`~lwprfq.lwpr._prediction.pack_one_row`);
         it goes when a parameter, the fields or ``n_data_`` change.
         """
         checked = self._ensure_checked()
         if self.n_out_ != 1 or not checked["unit_norm"] or type(self) is not LWPR:
             return
         keep, centre, metric, centre_t, diag_t, _, _, _, table = self._gathered()[0]
-        buf = K.pack_one_row(checked["par"], centre, metric, centre_t, diag_t, table)
+        buf = prediction.pack_one_row(checked["par"], centre, metric, centre_t, diag_t, table)
         self.__dict__["_one_row"] = ((1, self.n_in_), checked["dims"], buf)
 
     def _predict_checked(self, X, return_conf: bool = False, cutoff: float = 0.001):
@@ -829,23 +860,19 @@ class LWPR:
     def max_activation(self, X):
         """The largest activation of any receptive field (trusted or not) per row and output, as ``lwpr_predict``'s
         ``max_w``: shape (n_samples,) or (n_samples, n_out)."""
-        from .derivatives import all_fields, max_activation_rows
-
         self._require_fitted()
         X = self._check_X(X)
         Xn = np.ascontiguousarray(X / self._ensure_checked()["norm_in"])
         out = np.empty((X.shape[0], self.n_out_))
-        bisquare = self.kernel == "bisquare"
+        kernel = _KERNELS[self.kernel]
         for o, store in enumerate(self.stores_):
             column = np.empty(X.shape[0])
-            max_activation_rows(Xn, *all_fields(store, self.n_in_), bisquare, column)
+            max_activation_rows(Xn, *all_fields(store, self.n_in_), kernel, column)
             out[:, o] = column
         return out[:, 0] if self.n_out_ == 1 else out
 
     def _derivatives(self, X, cutoff, with_conf: bool, with_hess: bool):
         """y, J, conf, Jconf, H in the model's units, squeezed like predict (None for what was not asked)."""
-        from .derivatives import derivative_rows, field_maps
-
         self._require_fitted()
         X = self._check_X(X)
         cutoff = check_number(cutoff, "cutoff", low=0.0, high=1.0, high_open=True)
@@ -856,18 +883,17 @@ class LWPR:
         y, J = np.empty((n, n_out)), np.empty((n, n_out, n_in))
         Jconf = np.empty((n, n_out, n_in)) if with_conf else None
         H = np.empty((n, n_out, n_in, n_in)) if with_hess else None
-        bisquare = self.kernel == "bisquare"
+        kernel = _KERNELS[self.kernel]
         for o, store in enumerate(self.stores_):
             key = (id(self.stores_), self.n_data_)  # as _gathered: recomputed once the model learns again
-            cached = getattr(store, "_field_maps", None)
+            cached = store.cache.get("field_maps")
             if cached is None or cached[0] != key:
-                cached = (key, field_maps(store, self._gathered()[o], n_in))
-                store._field_maps = cached
-            centre, metric, beta0, slope, mean, maps, _, ss2, gamma, n_used = cached[1]
+                cached = store.cache["field_maps"] = (key, field_maps(store, self._gathered()[o], n_in))
+            centre, metric, table, maps, ss2, gamma, n_used = cached[1]
             yo, Jo = np.empty(n), np.empty((n, n_in))
             co, Jco = np.empty(n), np.empty((n, n_in) if with_conf else (0, n_in))
             Ho = np.empty((n, n_in, n_in) if with_hess else (0, n_in, n_in))
-            derivative_rows(Xn, cutoff, bisquare, centre, metric, beta0, slope, mean, maps, ss2, gamma, n_used,
+            derivative_rows(Xn, cutoff, kernel, centre, metric, table, maps, ss2, gamma, n_used,
                             with_conf, with_hess, yo, Jo, co, Jco, Ho)
             y[:, o] = yo * norm_out[o]
             J[:, o] = Jo * (norm_out[o] / norm_in)
@@ -889,7 +915,7 @@ class LWPR:
         """Output o at the normalised rows Xn into ``out`` (and its bounds into ``conf``); returns ``out``."""
         checked = self._ensure_checked()
         store = self.stores_[o]
-        K.predict_rows(checked["dims"], Xn, cutoff, *self._gathered()[o], store.pvec, store.proj, store.scal,
+        prediction.predict_rows(checked["dims"], Xn, cutoff, *self._gathered()[o], store.pvec, store.proj, store.scal,
                        store.nreg, checked["par"], with_conf, out, conf)
         return out
 
@@ -944,6 +970,36 @@ def is_plain(model) -> bool:
     )
 
 
+# --- what the package's other learners (replay, online) take of a model ------
+# They drive the stores of plain models (see is_plain) with the compiled kernels, from the arrays that the
+# model's one place of validation gives; these functions are that interface, so that no module reaches into
+# the estimator's private methods.
+
+
+def kernel_arguments(model: LWPR, n_in: int) -> dict:
+    """The validated arrays the kernels take for a single-output ``model`` of ``n_in`` inputs, before fitting.
+
+    ``par`` and ``init`` (see :mod:`._layout`), ``norm_in``, ``norm_out``,
+    ``dims``, and work arrays of its own; ``ValueError`` names an impossible parameter.
+    """
+    return model._check_params(n_in, 1)
+
+
+def fitted_arguments(model: LWPR) -> dict:
+    """:func:`kernel_arguments` of a fitted ``model``, as its own learning and prediction use them."""
+    return model._ensure_checked()
+
+
+def checked_init_D_rows(model: LWPR, rows, X: np.ndarray):
+    """``fit``'s ``init_D_rows`` checked against ``X`` (None when not given), as ``fit`` checks it."""
+    return model._check_rows(rows, X)
+
+
+def start_afresh(model: LWPR, n_in: int) -> None:
+    """Empty ``model``'s fields for ``n_in`` inputs and one output, as ``fit`` does before learning."""
+    model._reset(n_in, 1)
+
+
 def _same(a, b) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return np.array_equal(np.asarray(a), np.asarray(b))
@@ -952,19 +1008,7 @@ def _same(a, b) -> bool:
 
 def _metric(init_D, n: int, diag_only: bool) -> tuple[np.ndarray, np.ndarray]:
     """D and its upper-triangular Cholesky factor M (D = M^T M)."""
-    D = np.asarray(init_D, dtype=np.float64) if not isinstance(init_D, str) else None
-    if D is None or D.ndim > 2:
-        raise ValueError(f"init_D must be a number, a vector or a matrix, got {init_D!r}")
-    if not np.all(np.isfinite(D)):
-        raise ValueError("init_D must be finite")
-    if D.ndim == 0:
-        D = float(D) * np.eye(n)
-    elif D.ndim == 1:
-        if D.shape != (n,):
-            raise ValueError(f"init_D as a vector must have length n_in={n}, got shape {D.shape}")
-        D = np.diag(D)
-    elif D.shape != (n, n):
-        raise ValueError(f"init_D as a matrix must have shape ({n}, {n}), got {D.shape}")
+    D = _metric_matrix(init_D, n)
     if not np.allclose(D, D.T, rtol=1e-12, atol=0.0):
         raise ValueError("init_D must be symmetric")
     if diag_only and np.any(D[~np.eye(n, dtype=bool)] != 0.0):
@@ -976,6 +1020,24 @@ def _metric(init_D, n: int, diag_only: bool) -> tuple[np.ndarray, np.ndarray]:
     if not np.all(np.diag(lower) > 0):
         raise ValueError("init_D must be positive definite")
     return D, lower.T.copy()
+
+
+def _metric_matrix(init_D, n: int) -> np.ndarray:
+    """``init_D`` as an n x n matrix: a number times the identity, a vector on the diagonal, or the matrix."""
+    D = np.asarray(init_D, dtype=np.float64) if not isinstance(init_D, str) else None
+    if D is None or D.ndim > 2:
+        raise ValueError(f"init_D must be a number, a vector or a matrix, got {init_D!r}")
+    if not np.all(np.isfinite(D)):
+        raise ValueError("init_D must be finite")
+    if D.ndim == 0:
+        return float(D) * np.eye(n)
+    if D.ndim == 1:
+        if D.shape != (n,):
+            raise ValueError(f"init_D as a vector must have length n_in={n}, got shape {D.shape}")
+        return np.diag(D)
+    if D.shape != (n, n):
+        raise ValueError(f"init_D as a matrix must have shape ({n}, {n}), got {D.shape}")
+    return D
 
 
 def _positive_matrix(value, n: int, name: str) -> np.ndarray:

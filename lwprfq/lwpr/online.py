@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import numpy as np
 
-# these kernels inline helpers of _kernels, and numba's disk cache checks only
-# this file: after changing _kernels, clear the caches (README, LWPR in a few lines)
-from . import _kernels as K
+# these kernels inline helpers of _arithmetic, _learning and _prediction, and numba's disk cache checks only
+# this file: after changing those, clear the caches (README, LWPR in a few lines)
+from . import _arithmetic as arithmetic
 from . import _layout as L
-from .model import is_plain
+from . import _learning as learning
+from . import _prediction as prediction
+from .model import fitted_arguments, is_plain, start_afresh
 
 CUTOFF = 0.001  # LWPR.predict's default
 
@@ -40,12 +42,12 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
     n_in = S.shape[1]
     for m in models:
         if not hasattr(m, "n_in_"):
-            m._reset(n_in, 1)
-    checked = models[0]._ensure_checked()
+            start_afresh(m, n_in)
+    checked = fitted_arguments(models[0])
     stores = [m.stores_[0] for m in models]
     counts_before = [int(np.sum(A == a)) for a in range(len(models))]
-    scratch = K.new_scratch(n_in)
-    one_row = K.new_row(n_in)
+    scratch = learning.new_scratch(n_in)
+    one_row = learning.new_row(n_in)
     row = 0
     while row < S.shape[0]:
         fields = tuple(tuple(getattr(st, f) for st in stores) for f in L.RFStore.FIELDS)
@@ -58,7 +60,7 @@ def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
         m.n_data_ += n
 
 
-@K.jit_no_refcount
+@arithmetic.jit_no_refcount
 def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, nregs, counts, par, init, start,
           ws_mats, ws_vecs, ws_xres,
           no_rows, x_row, y_row, yp_row):
@@ -74,8 +76,8 @@ def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, 
         if not T[row]:
             best = -np.inf
             for b in range(n_act):
-                qb = K.predict_one(n_in, S2[row], cutoff, mats[b], pvecs[b], projs[b], vecs[b], scals[b], nregs[b],
-                                   counts[b], par, dx, s, xu)
+                qb = prediction.predict_one(n_in, S2[row], cutoff, mats[b], pvecs[b], projs[b], vecs[b], scals[b],
+                                            nregs[b], counts[b], par, dx, s, xu)
                 best = max(best, qb)
             target += gamma * best
         a = A[row]
@@ -84,6 +86,6 @@ def _pass(dims, S, A, R, S2, T, gamma, cutoff, mats, pvecs, projs, vecs, scals, 
         for i in range(n_in):
             x_row[0, i] = S[row, i]
         y_row[0] = target
-        K.update_rows(dims, x_row, y_row, np.int64(0), mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a],
+        learning.update_rows(dims, x_row, y_row, np.int64(0), mats[a], pvecs[a], projs[a], vecs[a], scals[a], nregs[a],
                       counts[a], par, init, yp_row, ws_mats, ws_vecs, ws_xres, no_rows)
     return n, -1

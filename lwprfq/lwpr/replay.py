@@ -32,12 +32,14 @@ from __future__ import annotations
 
 import numpy as np
 
-# these kernels inline helpers of _kernels, and numba's disk cache checks only
-# this file: after changing _kernels, clear the caches (README, LWPR in a few lines)
-from . import _kernels as K
+# these kernels inline helpers of _arithmetic, _learning and _prediction, and numba's disk cache checks only
+# this file: after changing those, clear the caches (README, LWPR in a few lines)
+from . import _arithmetic as arithmetic
 from . import _lanes as V
 from . import _layout as L
-from .model import LWPR, is_plain
+from . import _learning as learning
+from . import _prediction as prediction
+from .model import LWPR, checked_init_D_rows, is_plain, kernel_arguments, start_afresh
 
 
 class ConstantDPlan:
@@ -60,15 +62,16 @@ class ConstantDPlan:
         model = factory(self.X.shape[1])
         if not applies(model):
             raise ValueError("ConstantDPlan needs single-output LWPR models with update_D=False and unit normalisation")
-        checked = model._check_params(self.X.shape[1], 1)
+        checked = kernel_arguments(model, self.X.shape[1])
         self.par, self.init = checked["par"], checked["init"]
-        rows = model._check_rows(init_D_rows, self.X)
+        rows = checked_init_D_rows(model, init_D_rows, self.X)
         self.row_D = checked["no_rows"] if rows is None else rows
         (self.birth, self.template, self.final_slot, self.n_final, self.n_pruned,
          self.upd_start, self.upd_sample, self.upd_w, self.trusted,
-         self.field_D) = _structure(K.dims(self.X.shape[1]), self.X, self.par, self.init, self.row_D)
+         self.field_D) = _structure(arithmetic.dims(self.X.shape[1]), self.X, self.par, self.init, self.row_D)
         self.n_fields = self.birth.shape[0]
-        self.means = _means(K.dims(self.X.shape[1]), self.X, self.upd_start, self.upd_sample, self.upd_w, self.par)
+        self.means = _means(arithmetic.dims(self.X.shape[1]), self.X, self.upd_start, self.upd_sample, self.upd_w,
+                            self.par)
         # the fields born from each template, in order of birth
         has = self.template >= 0
         self.children = np.flatnonzero(has)[np.argsort(self.template[has], kind="stable")]
@@ -81,11 +84,11 @@ class ConstantDPlan:
         if y.shape != (self.X.shape[0],):
             raise ValueError(f"y must have shape ({self.X.shape[0]},), got {y.shape}")
         model = self.factory(self.X.shape[1])
-        model._reset(self.X.shape[1], 1)
+        start_afresh(model, self.X.shape[1])
         store = model.stores_[0]
         store.reserve(self.n_final + V.LANES)  # a spare slot per lane for fields that get pruned
         snaps = (np.empty(self.n_fields, dtype=np.int64), np.empty(self.n_fields))
-        _replay(K.dims(self.X.shape[1]), self.X, y, self.birth, self.template, self.final_slot, self.upd_start,
+        _replay(arithmetic.dims(self.X.shape[1]), self.X, y, self.birth, self.template, self.final_slot, self.upd_start,
                 self.upd_sample, self.upd_w, *self.means, self.child_start, self.children, *snaps, *store.arrays(),
                 self.par, self.init, self.row_D, *_lane_scratch(self.n_fields, self.X.shape[1]))
         store.count[L.N_RFS] = self.n_final
@@ -110,13 +113,13 @@ class PredictionCache:
         metrics[plan.final_slot[alive]] = plan.field_D[alive]
         trusted[plan.final_slot[alive]] = plan.trusted[alive]
         self.Z = Z
-        self.start, self.slot, self.w = _activations(K.dims(Z.shape[1]), Z, centres, metrics, trusted,
+        self.start, self.slot, self.w = _activations(arithmetic.dims(Z.shape[1]), Z, centres, metrics, trusted,
                                                      plan.init[L.INIT_D], plan.par, cutoff)
 
     def predict(self, model: LWPR) -> np.ndarray:
         store = model.stores_[0]
         out = np.empty(self.Z.shape[0])
-        _predict_cached(K.dims(self.Z.shape[1]), self.Z, self.start, self.slot, self.w, *store.arrays(), out)
+        _predict_cached(arithmetic.dims(self.Z.shape[1]), self.Z, self.start, self.slot, self.w, *store.arrays(), out)
         return out
 
 
@@ -125,8 +128,8 @@ def applies(model) -> bool:
     return is_plain(model) and not model.update_D
 
 
-@K.jit
-def _structure(dims, X, par, init, row_D):
+@arithmetic.jit
+def _structure(dims, X, par, init, row_D):  # noqa: C901 - a compiled kernel
     """Births, templates, prunings and activations, by the rules of ``step``.
 
     Every field keeps the metric it was born with: ``init_D`` (copied from
@@ -138,7 +141,7 @@ def _structure(dims, X, par, init, row_D):
     kernel = int(par[L.KERNEL])
     tau = par[L.TAU_LAMBDA]
     lam_inf = par[L.FINAL_LAMBDA] * (1.0 - tau)
-    q_upd = K.q_limit(K.W_UPDATE, kernel)
+    q_upd = arithmetic.q_limit(learning.W_UPDATE, kernel)
     D = init[L.INIT_D]
     field_D = np.empty((n, n_in))  # the diagonal of each field's metric
     cap = 16
@@ -175,11 +178,11 @@ def _structure(dims, X, par, init, row_D):
                     for j in range(n_in):
                         acc += D[i, j] * (x[j] - c[j])
                     q += (x[i] - c[i]) * acc
-            i_max, q_max, i_sec, q_sec = K.top_two(k, q, i_max, q_max, i_sec, q_sec)
+            i_max, q_max, i_sec, q_sec = learning.top_two(k, q, i_max, q_max, i_sec, q_sec)
             if q >= q_upd:
                 continue
-            w = K.activation(q, kernel)[0]
-            if w <= K.W_UPDATE:
+            w = arithmetic.activation(q, kernel)[0]
+            if w <= learning.W_UPDATE:
                 continue
             if n_ent == ent_id.shape[0]:
                 ent_id = _grown(ent_id)
@@ -194,8 +197,8 @@ def _structure(dims, X, par, init, row_D):
                 trust[f] = True
             n_data[f] = n_data[f] * lam[f] + 1.0
             lam[f] = tau * lam[f] + lam_inf
-        w_max = K.activation(q_max, kernel)[0] if i_max >= 0 else 0.0
-        w_sec = K.activation(q_sec, kernel)[0] if i_sec >= 0 else 0.0
+        w_max = arithmetic.activation(q_max, kernel)[0] if i_max >= 0 else 0.0
+        w_sec = arithmetic.activation(q_sec, kernel)[0] if i_sec >= 0 else 0.0
         if w_max <= par[L.W_GEN]:
             t = slot_id[i_max] if (w_max > 0.1 * par[L.W_GEN] and trust[slot_id[i_max]]) else -1
             birth[n_ids] = row
@@ -233,7 +236,7 @@ def _structure(dims, X, par, init, row_D):
             upd_start, upd_sample, upd_w, trust[:n_ids].copy(), field_D[:n_ids].copy())
 
 
-@K.jit
+@arithmetic.jit
 def _grown(a):
     """``a`` at the start of an array twice as long.
 
@@ -258,8 +261,8 @@ def _lane_scratch(n_fields: int, n_in: int) -> tuple:
             np.zeros(n_fields, dtype=np.bool_))
 
 
-@K.jit_no_refcount
-def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, upd_xmz, upd_swl, upd_inv,
+@arithmetic.jit_no_refcount
+def _replay(dims, X, y, birth, template, final_slot, upd_start, upd_sample, upd_w, upd_xmz, upd_swl, upd_inv,  # noqa: C901 - a compiled kernel
             mean_x, var_x, child_start, children, snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, count, par,
             init, row_D, lanes, buf, ready, started):
     """Every field's regressions, in the LANES lanes of :mod:`lwprfq.lwpr._lanes`.
@@ -342,18 +345,18 @@ def _step(dims, e, nr, active, y, upd_sample, upd_w, upd_xmz, upd_swl, upd_inv, 
     V.update(dims, nr, active, upd_xmz, e, V.sub(y_e, beta0), w, buf, par)
 
 
-@K.jit_no_refcount
+@arithmetic.jit_no_refcount
 def _start_field(dims, f, k, X, y, birth, template, snap_nreg, snap_beta0, mat, pvec, proj, vec, scal, nreg, par, init,
                  row_D):
     """Field f as it is born, in slot k of the store (compiled apart, like :func:`lwprfq.lwpr._lanes.update`)."""
     n_in = len(dims)
     b = birth[f]
     if template[f] < 0:
-        K.init_rf(n_in, k, X[b], y[b], -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
+        learning.init_rf(n_in, k, X[b], y[b], -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
         return
     # init_rf with a template copies its metric (init_D here; row_D[b]
     # overrides both), its number of projections and its offset at birth
-    K.init_rf(n_in, k, X[b], 0.0, -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
+    learning.init_rf(n_in, k, X[b], 0.0, -1, init, mat, pvec, proj, vec, scal, nreg, par, row_D, b)
     nr = snap_nreg[f]
     scal[k, L.BETA0] = snap_beta0[f]
     for j in range(nr):
@@ -397,7 +400,7 @@ def _finish_field(n_in, l, n, lanes, upd_start, upd_sample, upd_w, mean_x, var_x
     field[l] = -1
 
 
-@K.jit
+@arithmetic.jit
 def _means(dims, X, upd_start, upd_sample, upd_w, par):
     """The terms of ``update_means`` that do not depend on the targets.
 
@@ -437,15 +440,15 @@ def _means(dims, X, upd_start, upd_sample, upd_w, par):
     return xmz, swl, inv, mean_x, var_x
 
 
-@K.jit
-def _activations(dims, Z, centres, metrics, trusted, D, par, cutoff):
+@arithmetic.jit
+def _activations(dims, Z, centres, metrics, trusted, D, par, cutoff):  # noqa: C901 - a compiled kernel
     """For each row of Z, the trusted fields activated above ``cutoff`` (CSR)."""
     n = Z.shape[0]
     n_in = len(dims)
     K_ = centres.shape[0]
     diag_only = par[L.DIAG_ONLY] != 0.0
     kernel = int(par[L.KERNEL])
-    q_cut = K.q_limit(cutoff, kernel)
+    q_cut = arithmetic.q_limit(cutoff, kernel)
     start = np.zeros(n + 1, dtype=np.int64)
     slots = np.empty(16 * n + 16, dtype=np.int64)
     ws = np.empty(16 * n + 16)
@@ -468,7 +471,7 @@ def _activations(dims, Z, centres, metrics, trusted, D, par, cutoff):
                     q += (z[i] - centres[k, i]) * acc
             if q >= q_cut:
                 continue
-            w = K.activation(q, kernel)[0]
+            w = arithmetic.activation(q, kernel)[0]
             if w <= cutoff:
                 continue
             if m == slots.shape[0]:
@@ -481,18 +484,18 @@ def _activations(dims, Z, centres, metrics, trusted, D, par, cutoff):
     return start, slots[:m].copy(), ws[:m].copy()
 
 
-@K.jit
+@arithmetic.jit
 def _predict_cached(dims, Z, start, slots, ws, mat, pvec, proj, vec, scal, nreg, count, out):
     """Eq. (9) from cached activations, with the arithmetic of predict_rows.
 
     Each field's offset, slope and mean are first packed into one row of a
     small table, interleaved as they are read (the first columns of the
-    field table of :func:`~lwprfq.lwpr._kernels.gather_trusted`): the queries visit fields in
+    field table of :func:`~lwprfq.lwpr._prediction.gather_trusted`): the queries visit fields in
     no order, and one or two cache lines per field instead of four or five
     made this loop 1.3x faster on Table II's models.
     """
     n_in = len(dims)
-    slopes = K.local_slopes(pvec, proj, nreg, count, n_in)
+    slopes = prediction.local_slopes(pvec, proj, nreg, count, n_in)
     table = np.empty((count[L.N_RFS], 2 * n_in + 1))
     for k in range(count[L.N_RFS]):
         table[k, 0] = scal[k, L.BETA0]
@@ -507,5 +510,5 @@ def _predict_cached(dims, Z, start, slots, ws, mat, pvec, proj, vec, scal, nreg,
             k = slots[e]
             w = ws[e]
             sum_w += w
-            sum_wy += w * K.affine_prediction(n_in, z, k, table)
+            sum_wy += w * arithmetic.affine_prediction(n_in, z, k, table)
         out[row] = sum_wy / sum_w if sum_w > 0.0 else 0.0

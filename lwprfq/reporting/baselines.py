@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..experiments.paper import TABLE1_MAX_STEPS
-from ..stats import interval_text, median_interval
 from .common import group_by, markdown, mean_columns, success_columns
 from .paper import PAPER_TABLE1, PAPER_TABLE2, VARIANT_NAMES
+from .stats import interval_text, median_interval
 
 METHOD_NAMES = VARIANT_NAMES | {"trees": "Fitted-Q + extra trees (Ernst et al.)", "lspi": "LSPI, RBF features"}
 

@@ -2,7 +2,7 @@
 
 Each claim is a function of the records that returns one row: the claim
 (quoted briefly) and its section, the paper's number, ours with a 95 %
-interval (see :mod:`lwprfq.stats`), a verdict from :data:`VERDICTS` and the
+interval (see :mod:`lwprfq.reporting.stats`), a verdict from :data:`VERDICTS` and the
 condition it rests on, and where the evidence is.  The verdicts follow the
 rules written in each function, applied to the numbers; none is typed in.
 ``python -m lwprfq figures`` writes the ledger to ``paper_figures/claims.md``
@@ -17,10 +17,10 @@ from scipy import stats as sps
 from ..experiments.paper import TABLE1_MAX_STEPS
 from ..experiments.records import load_records
 from ..experiments.robots import LWPR_METHODS, ROBOT_INPUTS
-from ..stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
 from .paper import PAPER_TABLE1, heuristic_rows, mountain_car_rows, table1_rows, table2_rows
 from .relevance import pooled, relevance_rows
 from .sensitivity import best_d, convergence_rows, table1_by_d
+from .stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
 
 VERDICTS = ("holds", "holds in part", "does not hold", "not comparable")
 ALPHA = 0.05  #: the level of every test behind a verdict

@@ -12,7 +12,7 @@ import io
 
 import numpy as np
 
-from ..stats import fisher_p, interval_text, mean_interval, number_text, proportion_interval
+from .stats import fisher_p, interval_text, mean_interval, number_text, proportion_interval
 
 STYLE = {
     "figure.figsize": (6.0, 4.0),
@@ -71,7 +71,7 @@ def mean_columns(name: str, values, bounds=None) -> dict:
     """Mean and standard deviation of ``values`` over runs; with ``bounds``, the t interval too.
 
     The columns are ``name``, ``name_sd`` and ``name_95ci``; ``bounds`` is the
-    range the mean can take (see :func:`lwprfq.stats.mean_interval`).
+    range the mean can take (see :func:`lwprfq.reporting.stats.mean_interval`).
     """
     x = np.asarray(values, dtype=float)
     ok = x[np.isfinite(x)]

@@ -48,6 +48,28 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
             written.append(path)
         plt.close(fig)
 
+    _write_paper_tables(results_dir, save_table, save_figure)
+    load = cached_loader(results_dir)
+    baselines.write_comparisons(load, save_table, save_figure)
+    relevance.write_relevance(load, save_table, save_figure)
+    claims = ledger(results_dir)
+    if claims:
+        save_table("claims", claims)
+    _write_sensitivity(results_dir, save_table, save_figure)
+    acro, versions = load_records("acrobot", results_dir), load_records("mountain_car_versions", results_dir)
+    if acro:
+        save_table("acrobot", acrobot_rows(acro))
+    if versions:
+        save_table("mountain_car_versions", mountain_car_versions_rows(versions))
+    robots.write_robots(load, save_table, save_figure)
+    _write_mountain_car_figures(results_dir, save_table, save_figure)
+    return written
+
+
+def _write_paper_tables(results_dir, save_table, save_figure) -> None:
+    """Tables I and II, and section VI's heuristic: its tables and figure."""
+    import matplotlib.pyplot as plt
+
     t1 = load_records("table1", results_dir)
     if t1:
         save_table("table1", paper.table1_rows(t1))
@@ -66,19 +88,12 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
         paper.plot_heuristic(mc_rows, pend_rows, axes)
         save_figure(fig, "d_heuristic")
-    load = cached_loader(results_dir)
-    baselines.write_comparisons(load, save_table, save_figure)
-    relevance.write_relevance(load, save_table, save_figure)
-    claims = ledger(results_dir)
-    if claims:
-        save_table("claims", claims)
-    _write_sensitivity(results_dir, save_table, save_figure)
-    acro, versions = load_records("acrobot", results_dir), load_records("mountain_car_versions", results_dir)
-    if acro:
-        save_table("acrobot", acrobot_rows(acro))
-    if versions:
-        save_table("mountain_car_versions", mountain_car_versions_rows(versions))
-    robots.write_robots(load, save_table, save_figure)
+
+
+def _write_mountain_car_figures(results_dir, save_table, save_figure) -> None:
+    """Figures 1 to 4 of the paper, and the tables of their E[n]."""
+    import matplotlib.pyplot as plt
+
     for name, (experiment, parameter, criterion, title) in paper.FIGURES.items():
         records = load_records(experiment, results_dir)
         if not records:
@@ -89,7 +104,6 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         fig, ax = plt.subplots()
         paper.plot_mountain_car(rows, parameter, criterion, ax, title)
         save_figure(fig, name)
-    return written
 
 
 README_START = "<!-- results:start -->"
@@ -100,7 +114,7 @@ def readme_block(results_dir=None) -> str:
     """The README's results section: both tables and the four figures."""
     parts = ["Intervals are 95 %: exact (Clopper-Pearson) for counts of successes, Student's t over runs for "
              "means (cut at the range a mean can take), a percentile bootstrap for medians; `fisher_p` is the "
-             "two-sided Fisher exact test of our count against the paper's (`lwprfq.stats`).", ""]
+             "two-sided Fisher exact test of our count against the paper's (`lwprfq.reporting.stats`).", ""]
     claims = ledger(results_dir)
     if claims:
         parts += ["**The claims ledger** (`paper_figures/claims.md`): each claim of the paper, our number with its "

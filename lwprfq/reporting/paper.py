@@ -7,8 +7,8 @@ import re
 import numpy as np
 
 from ..experiments.paper import TABLE1_MAX_STEPS
-from ..stats import interval_text, mean_interval, median_interval, proportion_interval
 from .common import group_by, mean_columns, success_columns
+from .stats import interval_text, mean_interval, median_interval, proportion_interval
 
 #: The paper's published numbers, for the columns beside ours.
 PAPER_TABLE1 = {

@@ -2,7 +2,7 @@
 
 Each record of ``table2`` and ``relevance_learning_D`` carries, per action
 and field, the share of each input in the field's PLS directions (and, for
-learnt metrics, in its metric D): see :mod:`lwprfq.relevance`.
+learnt metrics, in its metric D): see :mod:`lwprfq.lwpr.relevance`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from .common import markdown
 
 
 def relevance_rows(records, which: str = "directions") -> list[dict]:
-    """Per number of noise problems, each input's share (see :mod:`lwprfq.relevance`).
+    """Per number of noise problems, each input's share (see :mod:`lwprfq.lwpr.relevance`).
 
     Fields of all actions and runs are pooled, weighted by their data;
     ``relevant`` is the pendulum's two inputs together, ``uniform`` the share

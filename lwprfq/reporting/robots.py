@@ -13,10 +13,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..experiments.robots import LWPR_METHODS, METHODS, ROBOT_INPUTS, ROBOTS
-from ..stats import mean_interval
 from .baselines import METHOD_NAMES
 from .common import group_by, markdown, mean_columns
 from .relevance import pooled
+from .stats import mean_interval
 
 TIME_LIMIT = 1000  #: both robots' own limit (gymnasium's max_episode_steps)
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..experiments import paper
-from ..stats import fisher_p, interval_text, median_interval, proportion_interval
 from .common import group_by, mean_columns, success_columns
 from .paper import PAPER_TABLE1
+from .stats import fisher_p, interval_text, median_interval, proportion_interval
 
 SIZES = paper.TABLE1_SIZES
 

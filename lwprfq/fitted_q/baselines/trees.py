@@ -18,8 +18,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .._validation import as_float_array, as_generator
-from ..exceptions import not_fitted
+from ...utils.exceptions import not_fitted
+from ...utils.validation import as_float_array, as_generator
 
 
 def require_sklearn():

@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .lwpr import LWPR
+from ..lwpr import LWPR
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Fitted-Q iteration (section II.B) and its on-line variant (section IV).
 
 Both learn one regressor per discrete action on the state alone, from a
-fixed set of :class:`~lwprfq.transitions.Transitions`, with inputs
+fixed set of :class:`~lwprfq.fitted_q.transitions.Transitions`, with inputs
 normalised by the training states' mean and standard deviation.
 """
 
@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import check_number
-from .exceptions import NotFittedError, not_fitted
-from .lwpr import LWPR
+from ..lwpr import LWPR
+from ..utils.exceptions import NotFittedError, not_fitted
+from ..utils.validation import check_number
 from .regressors import LWPRRegressor
 from .transitions import Transitions
 
@@ -79,7 +79,9 @@ class QLearner:
         self.n_actions_ = T.n_actions
         self.state_dim_ = T.state_dim
 
-    def _normalise(self, states) -> np.ndarray:
+    def normalise(self, states) -> np.ndarray:
+        """``states`` as the regressors see them: less the training states' mean, over their spread (``mean_``,
+        ``scale_``; 0 and 1 where the learner does not normalise)."""
         return (np.asarray(states, dtype=np.float64) - self.mean_) / self.scale_
 
     def _q_normalised(self, Sn: np.ndarray) -> np.ndarray:
@@ -91,7 +93,7 @@ class QLearner:
             if model is not None:
                 try:  # Sn is checked: an LWPR model (whose predict is not overridden) skips its own checks
                     fast = type(model).predict is LWPR.predict
-                    out[:, a] = model._predict_checked(Sn) if fast else model.predict(Sn)
+                    out[:, a] = model.predict(Sn, check_input=False) if fast else model.predict(Sn)
                 except NotFittedError:  # an on-line model that has seen nothing is Q = 0
                     pass
         return out
@@ -105,7 +107,7 @@ class QLearner:
             raise ValueError(f"states must have shape (n, {self.state_dim_}), got {S.shape}")
         if not np.isfinite(S).all():
             raise ValueError("states contain NaN or inf")
-        return self._q_normalised(self._normalise(S))
+        return self._q_normalised(self.normalise(S))
 
     def __call__(self, states) -> np.ndarray:
         return self.q_values(states)
@@ -152,7 +154,7 @@ class FittedQ(QLearner):
     ----------
     regressor : callable n_in -> regressor, default=None
         Factory of the per-action regressors (``fit``/``predict``); None
-        means :class:`~lwprfq.regressors.LWPRRegressor` (constant D, d = 25).
+        means :class:`~lwprfq.fitted_q.regressors.LWPRRegressor` (constant D, d = 25).
     gamma : float in [0, 1), default=0.95
         Discount factor.
     max_iterations : int, default=200
@@ -172,11 +174,11 @@ class FittedQ(QLearner):
         that action's normalised training states, ``previous_model`` its
         model of the last iteration, None at the first).  This is how the
         D-initialisation heuristic of section VI plugs in (see
-        :mod:`lwprfq.heuristics`).  With a constant D it is asked once.
+        :mod:`lwprfq.fitted_q.heuristics`).  With a constant D it is asked once.
     action_input : bool, default=False
         Learn one regressor on (state, action index) pairs instead of one
         per action -- the action as an input, as Ernst et al. (2005) do with
-        trees (see :mod:`lwprfq.baselines`); the factory is asked for
+        trees (see :mod:`lwprfq.fitted_q.baselines`); the factory is asked for
         ``state_dim + 1`` inputs.  The index is the input: for tree methods,
         which only compare inputs with thresholds, it is as good as the
         action's value whenever values are ordered like their indices.
@@ -225,8 +227,8 @@ class FittedQ(QLearner):
             raise ValueError("init_D_rows sets per-action LWPR metrics; it cannot be combined with action_input=True")
         factory = self._factory()
         self._set_normalisation(T)
-        S = self._normalise(T.states)
-        S2 = self._normalise(T.next_states)
+        S = self.normalise(T.states)
+        S2 = self.normalise(T.next_states)
         # Q is only ever needed on the states and next states, which mostly
         # coincide along trajectories: evaluate it once per distinct state.
         distinct, where = np.unique(np.vstack([S, S2]), axis=0, return_inverse=True)
@@ -276,7 +278,7 @@ class FittedQ(QLearner):
         the regressor does not qualify.  Results are identical to fitting
         fresh models (see :mod:`lwprfq.lwpr.replay`).
         """
-        from .lwpr import replay
+        from ..lwpr import replay
 
         if self.action_input or not self.cache_structure or not replay.applies(factory(n_in)):
             return None
@@ -357,8 +359,8 @@ class OnlineFittedQ(QLearner):
             raise ValueError("OnlineFittedQ learns one model per action; action_input=True is not supported")
         factory = self._factory()
         self._set_normalisation(T)
-        S = self._normalise(T.states)
-        S2 = self._normalise(T.next_states)
+        S = self.normalise(T.states)
+        S2 = self.normalise(T.next_states)
         self.models_ = [factory(T.state_dim) for _ in range(T.n_actions)]
         self.history_ = []
         self.stopped_by_ = None
@@ -374,7 +376,7 @@ class OnlineFittedQ(QLearner):
         return self
 
     def _one_pass(self, S, A, R, S2, terminal) -> None:
-        from .lwpr import online
+        from ..lwpr import online
 
         if online.compiled_pass_applies(self.models_):
             online.lwpr_pass(self.models_, S, A, R, S2, terminal, self.gamma)

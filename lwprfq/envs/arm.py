@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import as_float_array, check_number
+from ..utils.validation import as_float_array, check_number
 
 
 @dataclass(frozen=True)

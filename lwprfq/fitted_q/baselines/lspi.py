@@ -32,7 +32,7 @@ import time
 import numpy as np
 from numba import njit
 
-from ..fitted_q import QLearner
+from ..iteration import QLearner
 
 
 class GaussianRBF:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import as_generator
+from ..utils.validation import as_generator
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lwpr import LWPR
+from .model import LWPR
 
 
 @dataclass(frozen=True)

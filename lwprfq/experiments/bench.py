@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .datasets import cross2d
-from .lwpr import LWPR, W_UPDATE
+from ..lwpr import LWPR, W_UPDATE
+from ..lwpr.datasets import cross2d
 
 
 @dataclass(frozen=True)
@@ -153,11 +153,11 @@ def fitted_q_benchmark(seed: int = 0, n_transitions: int = 20_000, d: float = 5.
     and the time to evaluate the greedy policy after 150 iterations from 500
     starts for up to 2000 steps.
     """
-    from .envs import MountainCar
-    from .evaluation import steps_to_goal
-    from .fitted_q import FittedQ
-    from .regressors import LWPRRegressor
-    from .transitions import random_trajectories
+    from ..envs import MountainCar
+    from ..fitted_q.evaluation import steps_to_goal
+    from ..fitted_q.iteration import FittedQ
+    from ..fitted_q.regressors import LWPRRegressor
+    from ..fitted_q.transitions import random_trajectories
 
     env = MountainCar()
     rng = np.random.default_rng(seed)
@@ -211,16 +211,16 @@ def learning_d_benchmark(seed: int = 0, n_trajectories: int = 500, iterations: i
     of 52 are active per sample.  Here, with the defaults, about 66 of 74
     are, so each sample costs some 66 full field updates.
     """
-    from .envs import MountainCar
-    from .fitted_q import FittedQ
-    from .regressors import LWPRRegressor
-    from .transitions import random_trajectories
+    from ..envs import MountainCar
+    from ..fitted_q.iteration import FittedQ
+    from ..fitted_q.regressors import LWPRRegressor
+    from ..fitted_q.transitions import random_trajectories
 
     regressor = LWPRRegressor(d=25.0, update_D=True, penalty=1e-4)
     T = random_trajectories(MountainCar(), n_trajectories, 200, rng=np.random.default_rng(seed))
     fq = FittedQ(regressor, max_iterations=iterations).fit(T)
     rows = T.actions == 0
-    X = fq._normalise(T.states[rows])
+    X = fq.normalise(T.states[rows])
     y = (T.rewards + fq.gamma * (~T.terminal) * fq.q_values(T.next_states).max(axis=1))[rows]
     best = np.inf
     for _ in range(repeats):
@@ -258,9 +258,9 @@ def trees_benchmark(seed: int = 0, n_trajectories: int = 100) -> dict:
     iteration's batch (every distinct state with every action) and for the
     small batches of a greedy evaluation (10 rows per call).
     """
-    from .baselines import ExtraTrees, require_sklearn
-    from .envs import MountainCar
-    from .transitions import random_trajectories
+    from ..envs import MountainCar
+    from ..fitted_q.baselines import ExtraTrees, require_sklearn
+    from ..fitted_q.transitions import random_trajectories
 
     rng = np.random.default_rng(seed)
     T = random_trajectories(MountainCar(), n_trajectories, 200, rng=rng)
@@ -304,8 +304,8 @@ def trees_iterations(mc_sizes=(20, 50), mc_iterations=(50, 150), noise=(1, 4), n
     measurement behind the baselines' 50 and 20 iterations (notebooks 02 and
     03); it runs for about ten minutes.
     """
-    from .experiments import baselines
-    from .experiments.runner import seed_sequence
+    from . import baselines
+    from .runner import seed_sequence
 
     def run(problem, value, iterations):
         if problem == "mountain_car":
@@ -340,7 +340,7 @@ def files_benchmark(n_in: int = 10, n_samples: int = 1000, seed: int = 0, repeat
     import tempfile
     from pathlib import Path
 
-    from .datasets import cross_data
+    from ..lwpr.datasets import cross_data
 
     X, y = cross_data(n_samples, n_in=n_in, seed=seed)
     model = LWPR(n_in, init_D=50.0, update_D=False).fit(X, y)

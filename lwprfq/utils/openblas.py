@@ -9,7 +9,7 @@ balance time 639 steps on the Intel CPU and 1100 on the AMD one.  lwprfq
 therefore asks for OpenBLAS's Haswell kernels (AVX2 and FMA) on every
 x86-64 CPU that has AVX2 and FMA.  (numpy's float64 ``exp``, which is
 CPU-dispatched too, is kept out of LSPI's features: see
-``lwprfq.baselines.lspi._gaussians``.)
+``lwprfq.fitted_q.baselines.lspi._gaussians``.)
 
 OpenBLAS reads the choice, ``OPENBLAS_CORETYPE``, once, when numpy or
 scipy first loads it, so it has to be in the environment before that:

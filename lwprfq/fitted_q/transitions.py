@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import atomic_write
-from ._validation import as_generator
-from ._version import __version__
+from .._version import __version__
+from ..utils.io import atomic_write
+from ..utils.validation import as_generator
 
 FIELDS = ("states", "actions", "rewards", "next_states", "terminal")
 
@@ -49,31 +49,13 @@ class Transitions:
     metadata: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        set_ = object.__setattr__
         s = _float_field(self.states, "states", 2)
         n = s.shape[0]
         ns = _float_field(self.next_states, "next_states", 2)
         if ns.shape != s.shape:
             raise ValueError(f"next_states has shape {ns.shape}, but states has shape {s.shape}")
         r = _float_field(self.rewards, "rewards", 1)
-        a = np.asarray(self.actions)
-        if a.ndim != 1:
-            raise ValueError(f"actions must be 1-D, got shape {a.shape}")
-        if a.dtype.kind == "f":
-            if not np.all(np.isfinite(a)) or np.any(a != np.round(a)):
-                row = int(np.flatnonzero(~np.isfinite(a) | (a != np.round(a)))[0])
-                raise ValueError(f"actions: row {row} holds {a[row].item()}, not an integer action index")
-        elif a.dtype.kind not in "iub":
-            raise ValueError(f"actions must be integer indices, got dtype {a.dtype}")
-        a = a.astype(np.int64)
-        t = np.asarray(self.terminal)
-        if t.ndim != 1:
-            raise ValueError(f"terminal must be 1-D, got shape {t.shape}")
-        if t.dtype != bool:
-            if not np.all(np.isin(t, (0, 1))):
-                row = int(np.flatnonzero(~np.isin(t, (0, 1)))[0])
-                raise ValueError(f"terminal: row {row} holds {t[row].item()!r}; expected a boolean")
-            t = t.astype(bool)
+        a, t = _action_field(self.actions), _terminal_field(self.terminal)
         for name, arr in (("actions", a), ("rewards", r), ("terminal", t)):
             if arr.shape[0] != n:
                 raise ValueError(f"{name} has {arr.shape[0]} rows, but states has {n}")
@@ -85,9 +67,9 @@ class Transitions:
             raise ValueError(f"actions: row {row} holds action {a[row]}, outside [0, {n_actions})")
         for name, value in (("states", s), ("actions", a), ("rewards", r), ("next_states", ns), ("terminal", t)):
             value.flags.writeable = False
-            set_(self, name, value)
-        set_(self, "n_actions", int(n_actions))
-        set_(self, "metadata", dict(self.metadata))
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "n_actions", int(n_actions))
+        object.__setattr__(self, "metadata", dict(self.metadata))
 
     def __len__(self) -> int:
         return self.states.shape[0]
@@ -240,6 +222,33 @@ def random_trajectories(env, n_trajectories: int, max_steps: int, start_sampler=
     if seed is not None:
         meta["seed"] = int(seed)
     return Transitions(*fields, n_actions=env.n_actions, metadata=meta)
+
+
+def _action_field(value) -> np.ndarray:
+    """Integer action indices, 1-D (floats that are whole numbers are taken); a ValueError names the first bad row."""
+    a = np.asarray(value)
+    if a.ndim != 1:
+        raise ValueError(f"actions must be 1-D, got shape {a.shape}")
+    if a.dtype.kind == "f":
+        if not np.all(np.isfinite(a)) or np.any(a != np.round(a)):
+            row = int(np.flatnonzero(~np.isfinite(a) | (a != np.round(a)))[0])
+            raise ValueError(f"actions: row {row} holds {a[row].item()}, not an integer action index")
+    elif a.dtype.kind not in "iub":
+        raise ValueError(f"actions must be integer indices, got dtype {a.dtype}")
+    return a.astype(np.int64)
+
+
+def _terminal_field(value) -> np.ndarray:
+    """Booleans, 1-D (0 and 1 are taken); a ValueError names the first bad row."""
+    t = np.asarray(value)
+    if t.ndim != 1:
+        raise ValueError(f"terminal must be 1-D, got shape {t.shape}")
+    if t.dtype != bool:
+        if not np.all(np.isin(t, (0, 1))):
+            row = int(np.flatnonzero(~np.isin(t, (0, 1)))[0])
+            raise ValueError(f"terminal: row {row} holds {t[row].item()!r}; expected a boolean")
+        t = t.astype(bool)
+    return t
 
 
 def _float_field(value, name: str, ndim: int) -> np.ndarray:

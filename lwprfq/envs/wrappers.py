@@ -2,7 +2,7 @@
 
 - :class:`DiscreteActions`: ``Discrete(m)`` onto m chosen values of a 1-D
   ``Box`` action, so that ``FittedQ`` (one regressor per action) and
-  :mod:`lwprfq.gym` work on MuJoCo's balancing tasks unchanged.
+  :mod:`lwprfq.envs.gym` work on MuJoCo's balancing tasks unchanged.
 - :class:`NoiseInputs`: k irrelevant observations appended, uniform in
   [-1, 1] and redrawn every step -- the paper's noise problems of Table II,
   put beside a robot's own inputs.
@@ -24,9 +24,9 @@ try:
     import gymnasium
     from gymnasium import spaces
 except ImportError as exc:  # pragma: no cover - exercised only without gymnasium
-    raise ImportError("lwprfq.wrappers needs gymnasium: pip install gymnasium (a dependency of lwprfq)") from exc
+    raise ImportError("lwprfq.envs.wrappers needs gymnasium: pip install gymnasium (a dependency of lwprfq)") from exc
 
-from ._validation import check_number
+from ..utils.validation import check_number
 
 __all__ = ["DiscreteActions", "NoiseInputs", "make_robot"]
 
@@ -114,7 +114,7 @@ def make_robot(env_id: str, levels, n_noise: int = 0, **kwargs):
     """``gymnasium.make(env_id, **kwargs)`` with discrete ``levels`` of its force and ``n_noise`` noise inputs.
 
     The environment keeps its own time limit and reward; a factory for
-    :func:`lwprfq.gym.evaluate_policy` is ``functools.partial(make_robot,
+    :func:`lwprfq.fitted_q.rollouts.evaluate_policy` is ``functools.partial(make_robot,
     env_id, levels, n_noise)``.
     """
     return NoiseInputs(DiscreteActions(gymnasium.make(env_id, **kwargs), levels), n_noise)

@@ -1,0 +1,4 @@
+"""Utilities, the bottom layer: validation, atomic writes, the OpenBLAS pin, the exceptions.
+
+Nothing here imports numpy at package import, so that :func:`.openblas.pin_kernels` can run before it loads.
+"""
