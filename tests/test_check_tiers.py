@@ -148,13 +148,14 @@ def test_missing_optional_parts_are_named_with_their_records_and_install(monkeyp
     monkeypatch.setattr(experiments, "find_spec", lambda name: None)
     trees = len(list(DEFAULT_RESULTS.glob("*/*method=trees*/run_*.json")))
     gym = sum(len(list((DEFAULT_RESULTS / name).glob("*/run_*.json"))) for name in ("acrobot", "mountain_car_versions"))
-    robots = sum(len(list((DEFAULT_RESULTS / name).glob("*/run_*.json"))) for name in ("robots", "robots_d"))
+    mujoco = ("robots", "robots_d", "robots_heuristic")
+    robots = sum(len(list((DEFAULT_RESULTS / name).glob("*/run_*.json"))) for name in mujoco)
     sklearn_line, gym_line, mujoco_line = left_out()
     assert f"the tree-based baselines, {trees} record(s) (" in sklearn_line and "table1_baselines 30" in sklearn_line
     assert sklearn_line.endswith("pip install scikit-learn")
     assert gym_line.startswith(f"left out: acrobot, mountain_car_versions, {gym} record(s)")
     assert gym_line.endswith("pip install gymnasium")
-    assert robots > 0 and mujoco_line == (f"left out: robots, robots_d, {robots} record(s), since MuJoCo is not "
+    assert robots > 0 and mujoco_line == (f"left out: {', '.join(mujoco)}, {robots} record(s), since MuJoCo is not "
                                           'installed: pip install "lwprfq[mujoco]"')
     monkeypatch.setattr(experiments, "find_spec", lambda name: None if name == "mujoco" else object())
     assert left_out()[1:] == [mujoco_line]  # gymnasium without MuJoCo

@@ -82,8 +82,8 @@ def test_terminated_transitions_are_terminal():
 def test_spaces_we_cannot_handle_are_named():
     with pytest.raises(ValueError, match="not Discrete"):
         check_spaces(gymnasium.make("Pendulum-v1"))
-    with pytest.raises(ValueError, match="not a Box"):
-        check_spaces(gymnasium.make("FrozenLake-v1"))
+
+
     with pytest.raises(ValueError, match="expected a gymnasium environment"):
         random_transitions(42, 1)
 

@@ -146,6 +146,10 @@ def check_spaces(env) -> tuple[int, int, int]:
     1-D ``Box`` and the action space a ``Discrete``.
     """
     obs, act = env.observation_space, env.action_space
+    if isinstance(obs, spaces.Discrete):
+        raise ValueError(f"observation space {obs} is a finite set of states, not continuous inputs: "
+                         "gymnasium.wrappers.FlattenObservation turns it into one-hot inputs LWPR can take "
+                         "(or, for a small table, Fitted-Q with lwprfq.Tabular learns it exactly)")
     if not isinstance(obs, spaces.Box):
         raise ValueError(f"observation space {obs} is not a Box: LWPR needs continuous inputs "
                          "(wrap a Dict/Tuple space with gymnasium.wrappers.FlattenObservation)")

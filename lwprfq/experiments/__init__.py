@@ -27,7 +27,7 @@ EXPERIMENTS = {
 #: experiments that need gymnasium (a dependency; absent only from an install without its dependencies)
 GYMNASIUM_EXPERIMENTS = {"acrobot": beyond.acrobot, "mountain_car_versions": beyond.mountain_car_versions}
 #: experiments that need MuJoCo (the ``mujoco`` extra)
-MUJOCO_EXPERIMENTS = {"robots": robots.robots, "robots_d": robots.robots_d}
+MUJOCO_EXPERIMENTS = {"robots": robots.robots, "robots_d": robots.robots_d, "robots_heuristic": robots.robots_heuristic}
 if find_spec("gymnasium") is not None:
     EXPERIMENTS |= GYMNASIUM_EXPERIMENTS
     if find_spec("mujoco") is not None:

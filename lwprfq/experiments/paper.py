@@ -74,14 +74,16 @@ def table2_protocol() -> dict:
             "eval_starts": TABLE2_EVAL_STARTS, "max_steps": TABLE1_MAX_STEPS}
 
 
-def make_learner(variant: str, d: float, penalty: float, max_iterations: int, gamma: float = GAMMA):
-    """The paper's three variants (section V) on LWPR with D = d I."""
+def make_learner(variant: str, d, penalty: float, max_iterations: int, gamma: float = GAMMA, factor: float = 1.5):
+    """The paper's three variants (section V) on LWPR with D = d I (``d="heuristic"``: section VI's rule, with
+    ``factor``; see :class:`~lwprfq.fitted_q.regressors.LWPRRegressor`)."""
     if variant == "constant_D":
-        return FittedQ(LWPRRegressor(d=d), gamma=gamma, max_iterations=max_iterations)
+        return FittedQ(LWPRRegressor(d=d, factor=factor), gamma=gamma, max_iterations=max_iterations)
     if variant == "learning_D":
-        return FittedQ(LWPRRegressor(d=d, update_D=True, penalty=penalty), gamma=gamma, max_iterations=max_iterations)
+        return FittedQ(LWPRRegressor(d=d, update_D=True, penalty=penalty, factor=factor), gamma=gamma,
+                       max_iterations=max_iterations)
     if variant == "online":
-        return OnlineFittedQ(LWPRRegressor(d=d), gamma=gamma, max_iterations=max_iterations)
+        return OnlineFittedQ(LWPRRegressor(d=d, factor=factor), gamma=gamma, max_iterations=max_iterations)
     raise ValueError(f"unknown variant {variant!r}; choose from {TABLE1_VARIANTS}")
 
 

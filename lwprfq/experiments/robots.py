@@ -53,6 +53,8 @@ EVAL_EPISODES = 20  # [choice] new episodes per greedy policy
 LSPI_FEATURES = 729  # [choice] the largest Gaussian grid per action (3 centres a side) LSPI is given
 D_SWEEP = (0.25, 1.0, 5.0, 25.0)
 D_SWEEP_SIZE = 1000
+#: [choice] section VI's heuristic on the robots (d="heuristic"): the factors notebook 04 measured, at the sweep's size
+HEURISTIC_FACTORS = (1.5, 3.0, 6.0)
 #: the full-scale grid: a third data size and 20 runs.  Extrapolated linearly in the episodes from the committed
 #: records' times it costs about ten times the committed grid (see notebook 07); not computed.  The call:
 #: python -c "from lwprfq.experiments import robots; robots.robots(**robots.ROBOTS_FULL)"
@@ -93,10 +95,10 @@ def lspi_features(states: np.ndarray):
     return GaussianRBF.grid(axes, np.where(varies, (high - low) / (per_side - 1), 1.0))
 
 
-def make_robot_learner(method: str, data, rng: np.random.Generator, d: float = ROBOT_D):
+def make_robot_learner(method: str, data, rng: np.random.Generator, d=ROBOT_D, factor: float = 1.5):
     """One of :data:`METHODS` with the protocol's settings, for the transitions ``data``."""
     if method in LWPR_METHODS:  # the paper's three variants
-        return make_learner(method, d, PENALTY, ITERATIONS, GAMMA)
+        return make_learner(method, d, PENALTY, ITERATIONS, GAMMA, factor)
     from ..fitted_q.baselines import LSPI, ExtraTrees, require_sklearn
 
     if method == "trees":
@@ -114,7 +116,8 @@ def run_robot(setting: dict, rng: np.random.Generator) -> dict:
     env = robot_env(setting["robot"], setting["n_noise"])
     data = random_transitions(env, setting["n_trajectories"], seed=rng)
     eval_seed = int(rng.integers(2**31))
-    learner = make_robot_learner(setting["method"], data, rng, setting.get("d", ROBOT_D)).fit(data)
+    learner = make_robot_learner(setting["method"], data, rng, setting.get("d", ROBOT_D),
+                                 setting.get("factor", 1.5)).fit(data)
     visited = []
 
     def policy(states):
@@ -174,3 +177,16 @@ def robots_d(ds=D_SWEEP, n_runs=RUNS):
     settings = tuple({"robot": "pendulum", "n_noise": 0, "method": "constant_D", "n_trajectories": D_SWEEP_SIZE,
                       "d": d} for d in ds)
     return [Group("robots_d", run_robot, settings, n_runs, _robot_seed, robots_protocol(), kinds=("method",))]
+
+
+@experiment
+def robots_heuristic(factors=HEURISTIC_FACTORS, n_runs=RUNS):
+    """Constant D sized by section VI's heuristic (each factor) on every robot and noise count at 1000 episodes.
+
+    Beside the d sweep (:func:`robots_d`) and the grid's ROBOT_D, on the same data: does the rule find the d a
+    sweep finds, without the sweep?
+    """
+    settings = tuple({"robot": robot, "n_noise": k, "method": "constant_D", "n_trajectories": D_SWEEP_SIZE,
+                      "d": "heuristic", "factor": f} for robot in ROBOTS for k in NOISE[robot] for f in factors)
+    return [Group("robots_heuristic", run_robot, settings, n_runs, _robot_seed, robots_protocol(),
+                  kinds=("robot",))]

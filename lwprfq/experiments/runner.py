@@ -31,6 +31,7 @@ import os
 import re
 import sys
 import time
+import warnings
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,6 +42,7 @@ from joblib import Parallel, delayed
 from threadpoolctl import threadpool_limits
 
 from .._version import __version__
+from ..utils.exceptions import QRangeWarning
 from ..utils.io import atomic_write
 from ..utils.openblas import check_kernels, pin_kernels
 from .records import DEFAULT_RESULTS, RecordError, default_results_dir, is_stale, move_aside, read_record, setting_key
@@ -340,7 +342,10 @@ def execute(run_fn, task: Task, results_dir, protocol=None) -> tuple[Task, dict]
     # threaded BLAS splits its sums by thread count, other kernels round
     # differently, and LSPI's policies flip with the last digit.
     check_kernels()
-    with threadpool_limits(limits=1, user_api="blas"):
+    # the records keep what a diverging run did (v_min, v_max where it matters); a warning per run would bury
+    # the run's own messages
+    with threadpool_limits(limits=1, user_api="blas"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", QRangeWarning)
         result = run_fn(dict(task.setting), np.random.default_rng(seed))
     record = {
         "experiment": task.experiment,

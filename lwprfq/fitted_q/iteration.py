@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import functools
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..lwpr import LWPR
-from ..utils.exceptions import NotFittedError, not_fitted
+from ..utils.exceptions import NotFittedError, QRangeWarning, not_fitted
 from ..utils.validation import check_number
 from .regressors import LWPRRegressor
 from .transitions import Transitions
@@ -29,6 +30,9 @@ class Iteration:
     n_rfs: tuple  #: receptive fields per action (empty for other regressors)
     seconds: float  #: wall time of the iteration, callback excluded
     measured: dict = field(default_factory=dict)  #: what the callback returned
+    #: (min, max) of Q over the training states and every action, beside ``QLearner.q_bounds_`` (empty where the
+    #: learner does not report it)
+    q_range: tuple = ()
 
 
 class QLearner:
@@ -65,8 +69,31 @@ class QLearner:
             check_number(self.tol, "tol", low=0.0)
         return transitions
 
-    def _factory(self):
-        return self.regressor if self.regressor is not None else LWPRRegressor()
+    def _factory(self, T: Transitions, online: bool = False):
+        """The regressor factory, checked, and the per-row metrics: ``(factory, init_D_rows)``.
+
+        The factory is a callable ``n_in -> regressor`` whose regressors fit and
+        predict; they are checked as they are built, not by a trial build (a
+        factory may draw each regressor's seed from a generator of its own).
+        ``LWPRRegressor(d="heuristic")`` is resolved on ``T`` here.
+        """
+        factory = self.regressor if self.regressor is not None else LWPRRegressor()
+        if isinstance(factory, type):
+            raise TypeError(f"{type(self).__name__} takes a regressor factory, not the class {factory.__name__}: "
+                            f"pass {factory.__name__}() if its instances are factories; {FACTORY_HOW}")
+        if not callable(factory):
+            kind = "a regressor" if hasattr(factory, "fit") else "an object"
+            raise TypeError(f"{type(self).__name__} takes a regressor factory, got {kind} of type "
+                            f"{type(factory).__name__}: it builds a fresh regressor per action and iteration, "
+                            f"so {FACTORY_HOW}")
+        rows = self.init_D_rows
+        if isinstance(factory, LWPRRegressor):
+            factory, heuristic_rows = factory.for_transitions(T, online)
+            if heuristic_rows is not None and rows is not None:
+                raise ValueError("LWPRRegressor(d='heuristic') and init_D_rows both set the new fields' metrics; "
+                                 "give one of them")
+            rows = rows if heuristic_rows is None else heuristic_rows
+        return functools.partial(_built, factory), rows
 
     def _set_normalisation(self, T: Transitions) -> None:
         if self.normalize:
@@ -98,6 +125,28 @@ class QLearner:
                     pass
         return out
 
+    def _start_history(self, T: Transitions) -> None:
+        """An empty history, and the range Q may take with ``T``'s rewards (``q_bounds_``)."""
+        self.history_ = []
+        self.stopped_by_ = None
+        self.reward_range_ = (float(T.rewards.min()), float(T.rewards.max()))
+        self.q_bounds_ = q_bounds(T.rewards, self.gamma)
+        self._range_warned = False
+
+    def _check_range(self, it: int, q_range: tuple) -> None:
+        """Warn (once per fit) when Q leaves ``q_bounds_`` by more than ``Q_RANGE_MARGIN`` of its width."""
+        low, high = self.q_bounds_
+        margin = Q_RANGE_MARGIN * (high - low)
+        if self._range_warned or (q_range[0] >= low - margin and q_range[1] <= high + margin):
+            return
+        self._range_warned = True
+        warnings.warn(f"{type(self).__name__}: Q on the training states spans [{q_range[0]:.4g}, {q_range[1]:.4g}] "
+                      f"at iteration {it}, outside [{low:.4g}, {high:.4g}], the range that rewards in "
+                      f"[{self.reward_range_[0]:.4g}, {self.reward_range_[1]:.4g}] allow with gamma = "
+                      f"{self.gamma}, by more than {Q_RANGE_MARGIN:.0%} of its width: the iteration diverges "
+                      f"(history_[i].q_range has every iteration's range; a lower gamma, other receptive fields or "
+                      f"more data may help)", QRangeWarning, stacklevel=4)
+
     def q_values(self, states) -> np.ndarray:
         """Q(s, a) for every row of ``states`` and every action: (n, n_actions)."""
         if not hasattr(self, self._fitted_attribute):
@@ -116,11 +165,15 @@ class QLearner:
         """argmax_a Q(s, a) for every row (ties go to the lowest index)."""
         return np.argmax(self.q_values(states), axis=1)
 
-    def _after_iteration(self, it, delta, seconds, callback) -> bool:
-        """Record the iteration; True when a stopping rule fires."""
+    def _after_iteration(self, it, delta, seconds, callback, q=None) -> bool:
+        """Record the iteration (with the range of ``q``, Q on the training states, if given); True when a stopping
+        rule fires."""
         models = getattr(self, "models_", ())
         n_rfs = tuple(m.n_rfs if isinstance(m, LWPR) and hasattr(m, "n_in_") else 0 for m in models)
         record = Iteration(it, float(delta), n_rfs if any(isinstance(m, LWPR) for m in models) else (), seconds)
+        if q is not None and q.size:
+            record.q_range = (float(q.min()), float(q.max()))
+            self._check_range(it, record.q_range)
         self.history_.append(record)
         self.n_iterations_ = it
         stop = False
@@ -223,9 +276,9 @@ class FittedQ(QLearner):
         record in ``history_`` (a true ``"stop"`` entry stops).
         """
         T = self._check(transitions)
-        if self.action_input and self.init_D_rows is not None:
+        factory, init_D_rows = self._factory(T)
+        if self.action_input and init_D_rows is not None:
             raise ValueError("init_D_rows sets per-action LWPR metrics; it cannot be combined with action_input=True")
-        factory = self._factory()
         self._set_normalisation(T)
         S = self.normalise(T.states)
         S2 = self.normalise(T.next_states)
@@ -239,10 +292,9 @@ class FittedQ(QLearner):
         bootstrap = self.gamma * (~T.terminal)
         q = np.zeros((distinct.shape[0], T.n_actions))
         self.models_ = [None] * T.n_actions
-        self.history_ = []
-        self.stopped_by_ = None
+        self._start_history(T)
         t_setup = time.perf_counter()
-        fit_predict = self._structure_cache(factory, S, rows, distinct, T.state_dim)
+        fit_predict = self._structure_cache(factory, S, rows, distinct, T.state_dim, init_D_rows)
         for it in range(1, self.max_iterations + 1):
             t0 = t_setup if it == 1 else time.perf_counter()  # the first iteration pays for the structure
             targets = T.rewards + bootstrap * greedy_values(q)[at_next]
@@ -252,26 +304,26 @@ class FittedQ(QLearner):
             elif fit_predict is not None:
                 self.models_, q_new = fit_predict(targets)
             else:
-                self.models_ = [self._fit_one(factory, it, a, S[r], targets[r]) if r.size else None
+                self.models_ = [self._fit_one(factory, it, a, S[r], targets[r], init_D_rows) if r.size else None
                                 for a, r in enumerate(rows)]
                 q_new = self._q_normalised(distinct)
             delta = np.abs(q_new.ravel()[at_sa] - q.ravel()[at_sa]).max()
             q = q_new
-            if self._after_iteration(it, delta, time.perf_counter() - t0, callback):
+            if self._after_iteration(it, delta, time.perf_counter() - t0, callback, q[at_s]):
                 break
         return self
 
 
-    def _fit_one(self, factory, iteration, action, X, y):
+    def _fit_one(self, factory, iteration, action, X, y, init_D_rows):
         """A fresh regressor for one action, with its per-row metrics if asked for."""
         model = factory(X.shape[1])
-        if self.init_D_rows is None:
+        if init_D_rows is None:
             return model.fit(X, y)
         previous = self.models_[action] if iteration > 1 else None
-        rows = self.init_D_rows(iteration, action, X, previous)
+        rows = init_D_rows(iteration, action, X, previous)
         return model.fit(X, y) if rows is None else model.fit(X, y, init_D_rows=rows)
 
-    def _structure_cache(self, factory, S, rows, distinct, n_in):
+    def _structure_cache(self, factory, S, rows, distinct, n_in, metric):
         """With constant-D LWPR, fit and predict by replaying a fixed structure.
 
         Returns ``targets -> (models, Q on distinct states)``, or None when
@@ -282,7 +334,6 @@ class FittedQ(QLearner):
 
         if self.action_input or not self.cache_structure or not replay.applies(factory(n_in)):
             return None
-        metric = self.init_D_rows
         plans = [replay.ConstantDPlan(factory, S[r], None if metric is None else metric(1, a, S[r], None))
                  if r.size else None for a, r in enumerate(rows)]
         caches = [p.prediction_cache(distinct) if p is not None else None for p in plans]
@@ -296,6 +347,37 @@ class FittedQ(QLearner):
             return models, q
 
         return fit_predict
+
+
+#: how far Q may leave q_bounds, as a share of their width, before QRangeWarning says so
+Q_RANGE_MARGIN = 0.1
+
+
+def q_bounds(rewards, gamma: float) -> tuple[float, float]:
+    """The range every discounted return can take with these rewards: [r_min, r_max] / (1 - gamma), with 0 in it.
+
+    Precisely ``[min(r_min, r_min / (1 - gamma)), max(r_max, r_max / (1 - gamma))]``: where every reward is
+    positive (or every one negative) an episode can still end after one step, so the bound nearer 0 is the
+    reward itself.  Fitted-Q's exact iterates stay in it; a fitted Q outside it by much has diverged.
+    """
+    r = np.asarray(rewards, dtype=np.float64)
+    r_min, r_max = float(r.min()), float(r.max())
+    return min(r_min, r_min / (1.0 - gamma)), max(r_max, r_max / (1.0 - gamma))
+
+
+#: how to make a regressor factory, for the errors that find none
+FACTORY_HOW = ("a factory is a callable n_in -> fresh regressor, e.g. LWPRRegressor(d=5.0), "
+               "lambda n_in: LWPR(n_in, init_D=5.0, update_D=False), or lambda n_in: ExtraTreesRegressor()")
+
+
+def _built(factory, n_in: int):
+    """``factory(n_in)``, refused with a TypeError unless it can ``fit`` and ``predict``."""
+    model = factory(n_in)
+    missing = [m for m in ("fit", "predict") if not callable(getattr(model, m, None))]
+    if missing:
+        raise TypeError(f"the regressor factory returned {type(model).__name__}, which has no "
+                        f"{' or '.join(missing)}; {FACTORY_HOW}")
+    return model
 
 
 def greedy_values(q: np.ndarray) -> np.ndarray:
@@ -357,21 +439,24 @@ class OnlineFittedQ(QLearner):
         T = self._check(transitions)
         if self.action_input:
             raise ValueError("OnlineFittedQ learns one model per action; action_input=True is not supported")
-        factory = self._factory()
+        factory, _ = self._factory(T, online=True)
         self._set_normalisation(T)
         S = self.normalise(T.states)
         S2 = self.normalise(T.next_states)
         self.models_ = [factory(T.state_dim) for _ in range(T.n_actions)]
-        self.history_ = []
-        self.stopped_by_ = None
+        if not callable(getattr(self.models_[0], "update", None)):
+            raise TypeError(f"OnlineFittedQ updates its regressors sample by sample: "
+                            f"{type(self.models_[0]).__name__} has no update(x, y); {FACTORY_HOW}")
+        self._start_history(T)
         q_prev = np.zeros(len(T))
         for it in range(1, self.max_iterations + 1):
             t0 = time.perf_counter()
             self._one_pass(S, T.actions, T.rewards, S2, T.terminal)
-            q_now = self._q_normalised(S)[np.arange(len(T)), T.actions]
+            q_all = self._q_normalised(S)
+            q_now = q_all[np.arange(len(T)), T.actions]
             delta = np.abs(q_now - q_prev).max()
             q_prev = q_now
-            if self._after_iteration(it, delta, time.perf_counter() - t0, callback):
+            if self._after_iteration(it, delta, time.perf_counter() - t0, callback, q_all):
                 break
         return self
 

@@ -96,6 +96,9 @@ class GymEvaluation:
     returns: np.ndarray
     lengths: np.ndarray
     successes: np.ndarray  #: bool per episode (all False where undefined)
+    #: what counted as a success: "terminated", "survived", "is_success" (the environment's info), or "none"
+    #: (no rule given nor known: pass ``success=``)
+    success_rule: str = "none"
 
 
 def evaluate_policy(env, policy, n_episodes: int = 100, seed=None, max_steps: int | None = None,
@@ -120,7 +123,14 @@ def evaluate_policy(env, policy, n_episodes: int = 100, seed=None, max_steps: in
         terminating (balancing).  Defaults to the environment's
         ``success_on`` attribute if it has one (our environments do), else
         to ``info["is_success"]`` at the episode's end if the environment
-        reports it, else no success is defined.
+        reports it, else no success is defined: ``success_fraction`` is then
+        NaN and ``success_rule`` says "none".  For an environment that ends
+        an episode by truncation when the task is survived (CartPole, a
+        balancing robot), give ``"survived"``; for one that terminates when a
+        goal is reached (MountainCar, Acrobot), ``"terminated"``.
+
+    The policy must return integer action indices, 0-based and below the
+    number of actions; anything else is refused with a ValueError naming it.
     """
     n_episodes = check_number(n_episodes, "n_episodes", low=1, integer=True)
     if success not in (None, "terminated", "survived"):
@@ -137,15 +147,41 @@ def evaluate_policy(env, policy, n_episodes: int = 100, seed=None, max_steps: in
         out = [_run_batch(_OneEnv(single), policy, [s], max_steps) for s in seeds]
         out = tuple(np.concatenate(parts) for parts in zip(*out))
     returns, lengths, terminated, info_success = out
+    ok, rule = _successes(success, terminated, info_success)
+    fraction = float(ok.mean()) if rule != "none" else float("nan")
+    return GymEvaluation(float(returns.mean()), float(lengths.mean()), fraction, returns, lengths, ok, rule)
+
+
+def _successes(success, terminated, info_success) -> tuple[np.ndarray, str]:
+    """Each episode's success by the rule given or known, and the rule's name ("none" where there is none)."""
     if success == "terminated":
-        ok, fraction = terminated, float(terminated.mean())
-    elif success == "survived":
-        ok, fraction = ~terminated, float((~terminated).mean())
-    elif info_success is not None and np.isfinite(info_success).all():
-        ok, fraction = info_success.astype(bool), float(info_success.mean())
-    else:
-        ok, fraction = np.zeros(n_episodes, bool), float("nan")
-    return GymEvaluation(float(returns.mean()), float(lengths.mean()), fraction, returns, lengths, ok)
+        return terminated, "terminated"
+    if success == "survived":
+        return ~terminated, "survived"
+    if info_success is not None and np.isfinite(info_success).all():
+        return info_success.astype(bool), "is_success"
+    return np.zeros(terminated.shape, bool), "none"
+
+
+def _actions(policy, obs, n_actions: int) -> np.ndarray:
+    """``policy(obs)`` as action indices, refused with a ValueError naming the first that is not one."""
+    raw = np.asarray(policy(obs))
+    if raw.shape != (obs.shape[0],):
+        raise ValueError(f"the policy returned shape {raw.shape} for {obs.shape[0]} observations; "
+                         f"it must return one action index per row")
+    if raw.dtype.kind not in "iub":
+        floats = raw.dtype.kind == "f"
+        wrong = ~np.isfinite(raw) | (raw != np.round(raw)) if floats else np.ones(raw.shape, bool)
+        if wrong.any():  # a float that is a whole number is taken, as Transitions takes it
+            bad = raw[np.flatnonzero(wrong)[0]].item()
+            raise ValueError(f"the policy returned {bad!r} ({raw.dtype}); it must return integer action "
+                             f"indices 0..{n_actions - 1} (FittedQ.greedy_action does)")
+    actions = raw.astype(np.int64)
+    outside = np.flatnonzero((actions < 0) | (actions >= n_actions))
+    if outside.size:
+        raise ValueError(f"the policy returned action {actions[outside[0]]}, outside 0..{n_actions - 1}: "
+                         f"the environment has {n_actions} actions, indexed from 0 whatever its space's start")
+    return actions
 
 
 class _OneEnv:
@@ -169,14 +205,14 @@ class _OneEnv:
 def _run_batch(vec, policy, seeds, max_steps):
     """Run every sub-environment for one episode; (returns, lengths, terminated, is_success)."""
     n = vec.num_envs
-    start = int(vec.single_action_space.start)
+    start, n_actions = int(vec.single_action_space.start), int(vec.single_action_space.n)
     obs, _ = vec.reset(seed=[int(s) for s in seeds])
     returns, lengths = np.zeros(n), np.zeros(n, dtype=np.int64)
     terminated, running = np.zeros(n, bool), np.ones(n, bool)
     info_success = np.full(n, np.nan)
     while running.any() and (max_steps is None or lengths.max() < max_steps):
         actions = np.zeros(n, dtype=np.int64)
-        actions[running] = np.asarray(policy(np.asarray(obs, dtype=np.float64)[running]), dtype=np.int64)
+        actions[running] = _actions(policy, np.asarray(obs, dtype=np.float64)[running], n_actions)
         obs, r, term, trunc, info = vec.step(actions + start)
         returns[running] += r[running]
         lengths[running] += 1

@@ -74,6 +74,19 @@ class Transitions:
     def __len__(self) -> int:
         return self.states.shape[0]
 
+    def __repr__(self) -> str:
+        """One line: how many transitions, inputs, actions and terminal ones, and where they come from.
+
+        >>> import numpy as np
+        >>> from lwprfq import Transitions
+        >>> Transitions(np.zeros((4, 2)), [0, 1, 2, 1], np.zeros(4), np.ones((4, 2)), [False, False, True, False],
+        ...             metadata={"environment": "MountainCar()", "policy": "uniform random"})
+        Transitions(4 transitions, 2 inputs, 3 actions, 1 terminal; MountainCar(), uniform random)
+        """
+        origin = ", ".join(str(self.metadata[k]) for k in ("environment", "policy", "source") if k in self.metadata)
+        return (f"Transitions({len(self)} transitions, {self.state_dim} inputs, {self.n_actions} actions, "
+                f"{int(self.terminal.sum())} terminal{'; ' + origin if origin else ''})")
+
     @property
     def state_dim(self) -> int:
         return self.states.shape[1]

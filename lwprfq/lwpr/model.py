@@ -452,17 +452,39 @@ class LWPR:
             norm_in=ro(norm),
         )
 
-    def __eq__(self, other) -> bool:  # exact equality, for tests of copies
+    def __eq__(self, other) -> bool:
+        """Whether two models compute the same: the same effective parameters, fields and counters.
+
+        Fitted models are compared by the parameters as validated for their
+        dimensions (``init_D=25.0`` and its matrix ``25 I`` alike, ``n_out``
+        left to the data or given), every field of every output, the pruned
+        counts and ``n_data_``: a model saved and loaded back equals the one
+        saved.  Unfitted models compare their parameters as given.  What the
+        C library's files carry beside the model (``name_``, ``mean_x_``,
+        ``var_x_``) is not compared.
+
+        >>> import numpy as np
+        >>> X = np.random.default_rng(0).uniform(-1, 1, (50, 2))
+        >>> a = LWPR(init_D=4.0).fit(X, X.sum(axis=1))
+        >>> b = LWPR(2, 1, init_D=4.0 * np.eye(2)).fit(X, X.sum(axis=1))
+        >>> a == b, a == LWPR(init_D=5.0).fit(X, X.sum(axis=1))
+        (True, False)
+        """
         if type(other) is not type(self):
             return NotImplemented
         if hasattr(self, "n_in_") != hasattr(other, "n_in_"):
             return False
-        if not all(_same(a, b) for a, b in zip(self.get_params().values(), other.get_params().values())):
-            return False
         if not hasattr(self, "n_in_"):
-            return True
+            return all(_same(a, b) for a, b in zip(self.get_params().values(), other.get_params().values()))
+        if (self.n_in_, self.n_out_, self._diag_only_fitted) != (other.n_in_, other.n_out_, other._diag_only_fitted):
+            return False
+        try:
+            mine, theirs = self._ensure_checked(), other._ensure_checked()
+        except ValueError:  # a parameter changed into one the fitted model cannot take
+            return False
         return (
-            self.n_data_ == other.n_data_
+            all(np.array_equal(mine[k], theirs[k]) for k in ("par", "init", "norm_in", "norm_out"))
+            and self.n_data_ == other.n_data_
             and len(self.stores_) == len(other.stores_)
             and all(a.equals(b) for a, b in zip(self.stores_, other.stores_))
         )

@@ -45,7 +45,7 @@ from .paper import (
                         table2_rows,
 )
 from .relevance import input_names, plot_relevance, pooled, relevance_rows
-from .robots import d_sweep_rows, plot_robot_noise, plot_robot_relevance, robot_rows
+from .robots import d_sweep_rows, plot_robot_noise, plot_robot_relevance, robot_heuristic_rows, robot_rows
 from .sensitivity import (
                         bellman_rows,
                         best_d,
@@ -65,7 +65,7 @@ __all__ = [
     "input_names", "ledger", "markdown", "mean_columns", "method_of", "mountain_car_comparison", "mountain_car_rows",
     "mountain_car_versions_rows", "plot_bellman", "plot_convergence", "plot_heuristic", "plot_mountain_car",
     "plot_mountain_car_comparison", "plot_receptive_fields", "plot_relevance", "plot_robot_noise",
-    "plot_robot_relevance", "plot_table1_by_d", "pooled",
+    "plot_robot_relevance", "robot_heuristic_rows", "plot_table1_by_d", "pooled",
     "readme_block", "relevance_rows", "rf_ellipse", "robot_rows", "success_columns", "table1_by_d", "table1_by_penalty",
     "table1_by_starts", "table1_comparison", "table2_comparison", "table2_rows", "table1_rows",
     "table2_sensitivity_rows", "update_readme", "use_style", "write_all",

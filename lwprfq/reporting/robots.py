@@ -87,6 +87,27 @@ def d_sweep_rows(records) -> list[dict]:
     return rows
 
 
+def robot_heuristic_rows(heuristic, grid) -> list[dict]:
+    """Section VI's heuristic on the robots beside the grid's constant D = ROBOT_D (same data, same size).
+
+    ``heuristic`` are the records of ``robots_heuristic``, ``grid`` those of ``robots``: per robot and noise count,
+    the grid's row, then one row per factor.
+    """
+    rows = []
+    for (robot, k), runs in sorted(group_by(heuristic, ("robot", "n_noise")).items()):
+        size = runs[0]["setting"]["n_trajectories"]
+        base = [r for r in grid if r["setting"] == {"robot": robot, "n_noise": k, "method": "constant_D",
+                                                    "n_trajectories": size}]
+        parts = [(f"d = {base[0]['protocol']['d']:g} (swept)", base)] if base else []
+        parts += [(f"heuristic x{f:g}", fr) for (f,), fr in sorted(group_by(runs, ("factor",)).items())]
+        for name, part in parts:
+            res = [r["result"] for r in part]
+            rows.append({"robot": robot, "n_noise": k, "d": name, "runs": len(part),
+                         **mean_columns("balancing_time", [x["mean_length"] for x in res], (0, TIME_LIMIT)),
+                         "rfs_per_action": float(np.mean([np.mean(x["n_rfs"]) for x in res]))})
+    return rows
+
+
 def plot_robot_noise(records, axes=None, robot: str = "pendulum"):
     """The robot's Table II: balancing time against the noise inputs, a line per method, a panel per data size."""
     import matplotlib.pyplot as plt
@@ -146,6 +167,8 @@ def write_robots(load, save_table, save_figure) -> None:
     save_table("robots", rows)
     if load("robots_d"):
         save_table("robots_d", d_sweep_rows(load("robots_d")))
+    if load("robots_heuristic"):
+        save_table("robots_heuristic", robot_heuristic_rows(load("robots_heuristic"), records))
     sizes = sorted({r["n_trajectories"] for r in rows if r["robot"] == "pendulum"})
     fig, axes = plt.subplots(1, len(sizes) + 1, figsize=(5.5 * (len(sizes) + 1), 4.2))
     plot_robot_noise(records, axes[:-1])

@@ -15,6 +15,16 @@ class NotFittedError(ValueError, AttributeError):
     """
 
 
+class QRangeWarning(UserWarning):
+    """Fitted-Q's values left the range that its rewards and discount allow: the iteration diverges.
+
+    With rewards in [r_min, r_max] and discount gamma every return lies in
+    [r_min, r_max] / (1 - gamma) (see :func:`lwprfq.fitted_q.iteration.q_bounds`);
+    a fitted Q far outside it extrapolates, or feeds its own errors back.
+    Silence it with ``warnings.simplefilter("ignore", QRangeWarning)``.
+    """
+
+
 @functools.lru_cache(maxsize=None)
 def _with_sklearn(sklearn_error: type) -> type:
     return type("NotFittedError", (NotFittedError, sklearn_error), {"__module__": __name__})

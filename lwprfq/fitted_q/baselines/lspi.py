@@ -159,7 +159,7 @@ class LSPI(QLearner):
         discounted = _uniform_part(F, G, T.actions, m)  # the uniformly random policy first
         greedy = None
         W = np.zeros((m, k))
-        self.history_, self.stopped_by_ = [], None
+        self._start_history(T)
         for it in range(1, self.max_iterations + 1):
             t0 = time.perf_counter()
             W_new = _solve(A_fixed - discounted, b).reshape(m, k)
@@ -170,7 +170,7 @@ class LSPI(QLearner):
                 discounted = _greedy_part(F, G, T.actions, greedy, m)
             else:
                 _update_greedy_part(discounted, F, G, T.actions, previous, greedy, m)
-            if self._after_iteration(it, delta, time.perf_counter() - t0, callback):
+            if self._after_iteration(it, delta, time.perf_counter() - t0, callback, F @ W.T):
                 break
         return self
 
