@@ -143,9 +143,10 @@ class QLearner:
         warnings.warn(f"{type(self).__name__}: Q on the training states spans [{q_range[0]:.4g}, {q_range[1]:.4g}] "
                       f"at iteration {it}, outside [{low:.4g}, {high:.4g}], the range that rewards in "
                       f"[{self.reward_range_[0]:.4g}, {self.reward_range_[1]:.4g}] allow with gamma = "
-                      f"{self.gamma}, by more than {Q_RANGE_MARGIN:.0%} of its width: the iteration diverges "
-                      f"(history_[i].q_range has every iteration's range; a lower gamma, other receptive fields or "
-                      f"more data may help)", QRangeWarning, stacklevel=4)
+                      f"{self.gamma}, by more than {Q_RANGE_MARGIN:.0%} of its width: these are no returns any policy "
+                      f"could get, and the iteration may be diverging (history_[i].q_range has every iteration's "
+                      f"range; a lower gamma, other receptive fields or more data may help)", QRangeWarning,
+                      stacklevel=4)
 
     def q_values(self, states) -> np.ndarray:
         """Q(s, a) for every row of ``states`` and every action: (n, n_actions)."""
@@ -349,8 +350,10 @@ class FittedQ(QLearner):
         return fit_predict
 
 
-#: how far Q may leave q_bounds, as a share of their width, before QRangeWarning says so
-Q_RANGE_MARGIN = 0.1
+#: how far Q may leave q_bounds, as a share of their width, before QRangeWarning says so: regression error alone
+#: takes a fit a little outside (LWPR's fields extrapolate at the data's edge: on CartPole-v1 with d = 1, Q spans
+#: [-6.6, 21] where [1, 20] is possible), a diverging one goes far (d = 5 there: up to 4172)
+Q_RANGE_MARGIN = 1.0
 
 
 def q_bounds(rewards, gamma: float) -> tuple[float, float]:

@@ -20,7 +20,8 @@ class QRangeWarning(UserWarning):
 
     With rewards in [r_min, r_max] and discount gamma every return lies in
     [r_min, r_max] / (1 - gamma) (see :func:`lwprfq.fitted_q.iteration.q_bounds`);
-    a fitted Q far outside it extrapolates, or feeds its own errors back.
+    a fitted Q far outside it (by more than the range's width,
+    :data:`lwprfq.fitted_q.iteration.Q_RANGE_MARGIN`) extrapolates, or feeds its own errors back.
     Silence it with ``warnings.simplefilter("ignore", QRangeWarning)``.
     """
 
