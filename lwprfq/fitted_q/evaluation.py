@@ -65,6 +65,18 @@ def steps_to_goal(env, policy, starts, max_steps: int, rng=None) -> StepsToGoal:
 
     Failures -- starts still running after ``max_steps`` -- are excluded
     from the mean, as in the paper; their share is ``1 - success_fraction``.
+
+    Examples
+    --------
+    Pushing the car in the direction it moves reaches the goal from every start:
+
+    >>> import numpy as np
+    >>> from lwprfq import MountainCar, steps_to_goal
+    >>> car = MountainCar()
+    >>> push = lambda S: np.where(S[:, 1] >= 0, 2, 0)    # forward while it rolls forward, else backward
+    >>> res = steps_to_goal(car, push, car.sample_starts(100, np.random.default_rng(0)), 2000)
+    >>> print(f"E[n] = {res.mean_steps:.1f}, success {res.success_fraction:.2f}")
+    E[n] = ..., success 1.00
     """
     steps, _ = _rollout(env, policy, starts, max_steps, rng)
     ok = steps >= 0
@@ -79,6 +91,17 @@ def average_length(env, policy, starts, max_steps: int, stop_at_first_fall: bool
     terminates: enough to know the policy does not keep every start up
     (Table I's test), and cheap for bad policies.  The mean is then a lower
     bound, and ``complete`` is False.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import InvertedPendulum, average_length, random_policy
+    >>> env = InvertedPendulum()
+    >>> starts = env.sample_starts(100, np.random.default_rng(0))
+    >>> res = average_length(env, random_policy(3, rng=np.random.default_rng(1)), starts, 3000,
+    ...                      rng=np.random.default_rng(2))
+    >>> res.mean_length < 20, res.complete, res.all_survived    # a random policy lets the pole fall at once
+    (True, True, False)
     """
     ended, stopped_at = _rollout(env, policy, starts, max_steps, rng, stop_at_first_fall)
     lengths = np.where(ended >= 0, ended, max_steps if stopped_at is None else stopped_at)
@@ -91,6 +114,19 @@ def bellman_residual(env, q, states, actions, gamma: float, n_samples: int = 1, 
     ``(HQ)(s, a) = E[r + gamma max_a' Q(s', a')]`` (``r`` alone when the
     transition is terminal) is computed with the simulator, as the mean of
     ``n_samples`` draws of s' (1 suffices for deterministic dynamics).
+
+    Examples
+    --------
+    Q = 0 on mountain car: the residual is the mean squared reward, here the
+    share of the pairs whose step reaches the goal.
+
+    >>> import numpy as np
+    >>> from lwprfq import MountainCar, bellman_residual
+    >>> car = MountainCar()
+    >>> zero = lambda S: np.zeros((len(S), 3))
+    >>> S = np.array([[0.45, 0.06], [-0.5, 0.0]])
+    >>> bellman_residual(car, zero, S, actions=[2, 1], gamma=0.95)
+    0.5
     """
     S = _starts(states)
     A = np.asarray(actions, dtype=np.int64)
@@ -122,6 +158,14 @@ def sample_bellman_residual(q, transitions, gamma: float) -> float:
 
 
 def random_policy(n_actions: int, rng=None):
-    """The uniform random policy over ``n_actions`` actions."""
+    """The uniform random policy over ``n_actions`` actions.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import random_policy
+    >>> random_policy(3, rng=np.random.default_rng(0))(np.zeros((5, 2)))
+    array([2, 1, 1, 0, 0])
+    """
     rng = as_generator(rng)
     return lambda states: rng.integers(0, n_actions, np.asarray(states).shape[0])

@@ -133,6 +133,12 @@ class Tabular:
 
     Inputs never seen predict ``default``.  ``update`` keeps running means,
     so the on-line variant works too.
+
+    Examples
+    --------
+    >>> from lwprfq import Tabular
+    >>> Tabular().fit([[0.0], [0.0], [1.0]], [1.0, 3.0, 5.0]).predict([[0.0], [1.0], [2.0]])
+    array([2., 5., 0.])
     """
 
     def __init__(self, default: float = 0.0):

@@ -38,6 +38,16 @@ class Transitions:
         Size of the action set; defaults to ``actions.max() + 1``.
     metadata : dict
         How the data were made (environment, parameters, seed, version).
+
+    Examples
+    --------
+    >>> from lwprfq import Transitions
+    >>> T = Transitions(states=[[0.0], [1.0]], actions=[0, 1], rewards=[0.0, 1.0], next_states=[[1.0], [2.0]],
+    ...                 terminal=[False, True])
+    >>> len(T), T.n_actions, T.state_dim
+    (2, 2, 1)
+    >>> T[T.actions == 1]
+    Transitions(1 transitions, 1 inputs, 2 actions, 1 terminal)
     """
 
     states: np.ndarray
@@ -130,6 +140,17 @@ def load_transitions(path, *, n_actions: int | None = None) -> Transitions:
     A CSV file has a header row naming its columns: ``state_0 ...
     state_{d-1}``, ``action``, ``reward``, ``next_state_0 ...
     next_state_{d-1}`` and ``terminal`` (0/1 or true/false), in any order.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from lwprfq import load_transitions
+    >>> path = Path(tempfile.mkdtemp()) / "log.csv"
+    >>> rows = ["state_0,action,reward,next_state_0,terminal", "0.1,0,0,0.2,0", "0.2,1,1,0.3,1"]
+    >>> _ = path.write_text(chr(10).join(rows))
+    >>> load_transitions(path)
+    Transitions(2 transitions, 1 inputs, 2 actions, 1 terminal; ...log.csv)
     """
     path = Path(path)
     if path.suffix == ".npz":
@@ -209,6 +230,15 @@ def random_trajectories(env, n_trajectories: int, max_steps: int, start_sampler=
     rng : Generator, seed or None, default=None
         An integer seed is recorded in the metadata; a Generator's origin is
         the caller's to record (the experiments record their SeedSequence).
+
+    Examples
+    --------
+    >>> from lwprfq import InvertedPendulum, random_trajectories
+    >>> data = random_trajectories(InvertedPendulum(), 20, 3000, rng=0)
+    >>> data                           # a random policy lets the pole fall within a few steps
+    Transitions(... transitions, 2 inputs, 3 actions, 20 terminal; InvertedPendulum(), uniform random)
+    >>> data.metadata["seed"], bool(data.terminal[-1])
+    (0, True)
     """
     seed = rng if isinstance(rng, (int, np.integer)) else None
     rng = as_generator(rng)

@@ -50,6 +50,15 @@ class ReceptiveFields:
     live in the model's normalised input space ``x / norm_in``.  Projection
     arrays have ``n_in`` slots per field, of which the first ``n_proj`` are
     in use.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import LWPR
+    >>> X = np.random.default_rng(0).uniform(-1, 1, (200, 2))
+    >>> rf = LWPR(init_D=10.0).fit(X, np.sin(3 * X[:, 0])).receptive_fields()
+    >>> len(rf) == rf.center.shape[0], rf.D.shape[1:], bool(rf.trusted.any())
+    (True, (2, 2), True)
     """
 
     center: np.ndarray  #: (K, n_in) centres c

@@ -12,6 +12,15 @@ class NotFittedError(ValueError, AttributeError):
     Subclasses both ``ValueError`` and ``AttributeError``, as scikit-learn's
     exception of the same name does, so that code written for scikit-learn
     estimators catches it.
+
+    Examples
+    --------
+    >>> from lwprfq import LWPR, NotFittedError
+    >>> try:
+    ...     LWPR(2).predict([[0.0, 0.0]])
+    ... except NotFittedError as err:
+    ...     print(isinstance(err, ValueError), err)
+    True This LWPR instance has seen no data yet; call update, partial_fit or fit first
     """
 
 
