@@ -174,3 +174,22 @@ def test_two_runs_on_one_folder_leave_no_torn_or_mixed_record(tmp_path):
     assert [p.wait(timeout=300) for p in procs] == [0, 0]
     assert results_of(shared) == results_of(reference)
     assert not list(shared.rglob("*.tmp"))
+
+
+def test_a_check_that_finds_a_difference_names_the_versions_not_the_records(tmp_path):
+    import numpy
+
+    committed = tmp_path / "data" / "results"
+    runner.run_groups([group()], committed, n_jobs=1, progress=False)
+    (tmp_path / "data" / "constraints.txt").write_text("# the records' versions\nnumpy==0.0.1\nscipy==99\n")
+    report = audit.check([group()], committed, n_jobs=1, scratch=tmp_path / "a", progress=False)
+    assert report.ok and not any("versions" in line for line in report.lines())  # said only where records differ
+    path = path_of(committed, 2, 0)
+    rec = json.loads(path.read_text())
+    rec["result"]["draw"] += 1.0
+    path.write_text(json.dumps(rec))
+    report = audit.check([group()], committed, n_jobs=1, scratch=tmp_path / "b", progress=False)
+    (line,) = [line for line in report.lines() if "versions not those" in line]
+    assert f"numpy {numpy.__version__} here, 0.0.1 for the records" in line and "scipy" in line
+    assert str(tmp_path / "data" / "constraints.txt") in line
+    assert records.recorded_versions(records.CONSTRAINTS)["numpy"] == numpy.__version__  # the lock is this venv's
