@@ -82,10 +82,26 @@ def mean_columns(name: str, values, bounds=None) -> dict:
     return out
 
 
-def markdown(rows: list[dict], columns: list[str] | None = None, digits: int = 3) -> str:
-    """A Markdown table of rows (dicts), numbers rounded to ``digits`` significant figures."""
+class MarkdownTable(str):
+    """A Markdown table's text that a notebook shows as a table (``_repr_markdown_``) and prints as its text.
+
+    Its plain-text form, what nbval compares, is the pipe-delimited text itself.
+    """
+
+    def _repr_markdown_(self) -> str:
+        return str(self)
+
+    def _repr_pretty_(self, p, cycle) -> None:
+        p.text(str(self))
+
+
+def markdown(rows: list[dict], columns: list[str] | None = None, digits: int = 3) -> MarkdownTable:
+    """A Markdown table of rows (dicts), numbers rounded to ``digits`` significant figures.
+
+    A notebook cell that ends in it, or passes it to ``display``, shows a rendered table; ``print`` gives its text.
+    """
     if not rows:
-        return "(no records)"
+        return MarkdownTable("(no records)")
     columns = columns or list(dict.fromkeys(k for r in rows for k in r))  # rows may differ in their keys
 
     def cell(v):
@@ -97,7 +113,7 @@ def markdown(rows: list[dict], columns: list[str] | None = None, digits: int = 3
 
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     lines += ["| " + " | ".join(cell(r.get(c)) for c in columns) + " |" for r in rows]
-    return "\n".join(lines)
+    return MarkdownTable("\n".join(lines))
 
 
 def csv_text(rows: list[dict]) -> str:
