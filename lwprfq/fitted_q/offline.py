@@ -139,7 +139,7 @@ def episodes_of(transitions: Transitions) -> list[slice]:
 
 def save_minari(transitions: Transitions, dataset_id: str, root=None, env=None, levels=None, *,
                 algorithm_name: str | None = None, author: str = "lwprfq", author_email: str = "lwprfq@localhost",
-                code_permalink: str = "https://github.com/lwprfq/lwprfq", description: str | None = None) -> Path:
+                code_permalink: str | None = None, description: str | None = None) -> Path:
     """Write ``transitions`` as the Minari dataset ``dataset_id``; returns its folder.
 
     Episodes are cut where a step is terminal or its s' is not the next row's s; an episode that does not end

@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from ..lwpr import LWPR
-from .heuristics import SectionVI, global_init_D
+from .heuristics import SectionVI, global_init_D, standardisation
 
 #: the word for ``d`` that sizes the fields by section VI's heuristic
 HEURISTIC = "heuristic"
@@ -96,9 +96,7 @@ class LWPRRegressor:
         """
         if not (isinstance(self.d, str) and self.d == HEURISTIC):
             return self, None
-        mean = transitions.states.mean(axis=0)
-        std = transitions.states.std(axis=0)
-        scale = np.where(std > 0, std, 1.0)
+        mean, scale = standardisation(transitions)
         metric = global_init_D(transitions, mean, scale, self.factor, self.w_gen)
         resolved = replace(self, d=np.asarray(metric))
         if online:
