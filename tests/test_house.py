@@ -245,6 +245,37 @@ def test_the_examples_in_the_docstrings_run(name):
     assert (result.attempted > 0) == (">>> " in source.read_text())  # no example left out of the run
 
 
+#: the layers whose every public name carries an example: LWPR, the environments, Fitted-Q
+API_LAYERS = ("lwprfq.lwpr", "lwprfq.envs", "lwprfq.fitted_q")
+#: their modules that a user may import (not private): each says what it exports in ``__all__``
+API_MODULES = [m for m in MODULES if m.startswith(API_LAYERS) and not any(private(p) for p in m.split("."))]
+
+
+def public_names() -> list[tuple[str, str]]:
+    """(module, name) for the package's ``__all__`` and the ``__all__`` of every module of the API layers."""
+    names = [("lwprfq", n) for n in importlib.import_module("lwprfq").__all__ if n != "__version__"]
+    for name in API_MODULES:
+        module = importlib.import_module(name)
+        assert hasattr(module, "__all__"), f"{name} does not say what it exports (__all__)"
+        names += [(name, n) for n in module.__all__]
+    return names
+
+
+def test_every_public_class_and_function_has_an_example():
+    missing = []
+    for module, name in public_names():
+        obj = getattr(importlib.import_module(module), name)
+        if (isinstance(obj, type) or callable(obj)) and "Examples\n" not in (obj.__doc__ or ""):
+            missing.append(f"{module}.{name}")
+    assert not missing, f"no Examples section: {missing}"
+
+
+def test_the_example_check_sees_what_it_should():
+    assert "lwprfq.lwpr.cformat" in API_MODULES and "lwprfq.fitted_q.baselines.nfq" in API_MODULES
+    assert "lwprfq.lwpr._learning" not in API_MODULES and "lwprfq.experiments.control" not in API_MODULES
+    assert ("lwprfq.fitted_q.offline", "load_minari") in public_names()
+
+
 def test_only_compiled_kernels_are_exempt_from_the_complexity_rule():
     exempt = []
     for path in sorted(PACKAGE.rglob("*.py")):

@@ -14,6 +14,8 @@ import numpy as np
 
 from ..utils.validation import as_float_array, check_number
 
+__all__ = ["Tracking", "TwoLinkArm", "resolved_rate"]
+
 
 @dataclass(frozen=True)
 class TwoLinkArm:
@@ -66,7 +68,16 @@ class TwoLinkArm:
 @dataclass
 class Tracking:
     """What :func:`resolved_rate` did: the joint angles and hand positions of every step, and per target the
-    distance left when it moved on."""
+    distance left when it moved on.
+
+    Examples
+    --------
+    >>> from lwprfq.envs.arm import TwoLinkArm, resolved_rate
+    >>> arm = TwoLinkArm()
+    >>> run = resolved_rate(arm, arm.jacobian, [0.3, 1.2], [[1.0, 0.8]], steps_per_target=10)
+    >>> run.hand.shape, run.target_of_step.tolist() == [0] * 10
+    ((11, 2), True)
+    """
 
     joints: np.ndarray  #: (steps + 1, 2)
     hand: np.ndarray  #: (steps + 1, 2)
@@ -95,6 +106,17 @@ def resolved_rate(arm: TwoLinkArm, jacobian, q0, targets, steps_per_target: int 
     gain : float in (0, 1], default=0.3
     damping : float >= 0, default=1e-3
         Keeps the step bounded near a singular J (arm stretched or folded).
+
+    Examples
+    --------
+    Steered by the arm's own Jacobian, the hand reaches two targets:
+
+    >>> import numpy as np
+    >>> from lwprfq.envs.arm import TwoLinkArm, resolved_rate
+    >>> arm = TwoLinkArm()
+    >>> run = resolved_rate(arm, arm.jacobian, [0.3, 1.2], [[1.0, 0.8], [0.5, 1.2]])
+    >>> run.joints.shape, bool(run.final_error.max() < 1e-3)
+    ((61, 2), True)
     """
     steps_per_target = check_number(steps_per_target, "steps_per_target", low=1, integer=True)
     gain = check_number(gain, "gain", low=0.0, high=1.0, low_open=True)

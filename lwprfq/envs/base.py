@@ -6,6 +6,8 @@ import numpy as np
 
 from ..utils.validation import as_float_array, as_generator, check_number
 
+__all__ = ["Environment"]
+
 
 class Environment:
     """An episodic problem with a continuous state and discrete actions.
@@ -20,6 +22,29 @@ class Environment:
     ----------
     max_episode_steps : int or None, default=None
         ``step`` reports ``truncated`` once an episode reaches this length.
+
+    Examples
+    --------
+    A new problem is a subclass with its sizes, its starts and its vectorised
+    dynamics; the single-episode API comes with it.  A point on a line, pushed
+    left or right, that ends its episode past 1:
+
+    >>> import numpy as np
+    >>> from lwprfq.envs import Environment
+    >>> class Line(Environment):
+    ...     state_dim, n_actions = 1, 2
+    ...     action_values = np.array([-0.1, 0.1])
+    ...     observation_low, observation_high = np.array([-1.0]), np.array([1.0])
+    ...     def sample_starts(self, n, rng):
+    ...         return rng.uniform(-0.5, 0.5, (n, 1))
+    ...     def step_batch(self, states, actions, rng):
+    ...         nxt = states + self.action_values[actions][:, None]
+    ...         done = nxt[:, 0] > 1.0
+    ...         return nxt, np.where(done, 1.0, 0.0), done
+    >>> env = Line(max_episode_steps=50)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, env.step(1)[2:4]     # (terminated, truncated) after one step
+    ((1,), (False, False))
     """
 
     state_dim: int

@@ -49,7 +49,16 @@ class PaperEnv(gymnasium.Env):
     ``reset(seed=s)`` fixes the episode.  ``reset(options={"state": s})``
     starts from ``s``.  ``success_on`` says what counts as a success:
     ``"terminated"`` (reaching a goal) or ``"survived"`` (not terminating
-    before the time limit); :func:`evaluate_policy` reads it.
+    before the time limit); :func:`~lwprfq.fitted_q.rollouts.evaluate_policy` reads it.
+
+    Examples
+    --------
+    >>> from lwprfq import MountainCar
+    >>> from lwprfq.envs.gym import PaperEnv
+    >>> env = PaperEnv(MountainCar())
+    >>> obs, info = env.reset(seed=0, options={"state": [-0.5, 0.0]})
+    >>> obs.tolist(), env.action_space
+    ([-0.5, 0.0], Discrete(3))
     """
 
     metadata = {"render_modes": []}
@@ -88,7 +97,17 @@ class PaperEnv(gymnasium.Env):
 
 
 class MountainCarEnv(PaperEnv):
-    """The paper's mountain car; success is reaching the goal."""
+    """The paper's mountain car; success is reaching the goal.
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> import lwprfq.envs.gym    # registers lwprfq/MountainCar-v0 and the pendulums
+    >>> env = gymnasium.make("lwprfq/MountainCar-v0")
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, env.action_space, env.spec.max_episode_steps
+    ((2,), Discrete(3), 2000)
+    """
 
     def __init__(self, render_mode=None):
         super().__init__(MountainCar(), render_mode)
@@ -99,6 +118,20 @@ class InvertedPendulumEnv(PaperEnv):
 
     The angle is unbounded in the observation space: the step that falls
     ends beyond pi/2.
+
+    Examples
+    --------
+    Pushing one way only, the pole falls within a few seconds (terminated):
+
+    >>> from lwprfq.envs.gym import InvertedPendulumEnv
+    >>> env = InvertedPendulumEnv()
+    >>> obs, info = env.reset(seed=0)
+    >>> steps, terminated = 0, False
+    >>> while not terminated:
+    ...     obs, reward, terminated, truncated, info = env.step(2)
+    ...     steps += 1
+    >>> bool(abs(obs[0]) > 1.57), steps < 100, reward
+    (True, True, -1.0)
     """
 
     success_on = "survived"
@@ -114,7 +147,15 @@ class InvertedPendulumEnv(PaperEnv):
 
 
 class NoisyPendulumEnv(InvertedPendulumEnv):
-    """The pendulum crossed with ``k`` noise problems (Table II)."""
+    """The pendulum crossed with ``k`` noise problems (Table II).
+
+    Examples
+    --------
+    >>> from lwprfq.envs.gym import NoisyPendulumEnv
+    >>> env = NoisyPendulumEnv(k=2)
+    >>> env.observation_space.shape, env.action_space    # 3 x 1 x 1 actions: only the pendulum's count
+    ((4,), Discrete(3))
+    """
 
     def __init__(self, k: int = 1, render_mode=None):
         k = check_number(k, "k", low=0, integer=True)
@@ -144,6 +185,17 @@ def check_spaces(env) -> tuple[int, int, int]:
     Fitted-Q with LWPR regresses Q on a flat vector of continuous inputs,
     one regressor per discrete action, so the observation space must be a
     1-D ``Box`` and the action space a ``Discrete``.
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> from lwprfq.envs.gym import check_spaces
+    >>> check_spaces(gymnasium.make("CartPole-v1"))
+    (4, 2, 0)
+    >>> check_spaces(gymnasium.make("Pendulum-v1"))
+    Traceback (most recent call last):
+    ...
+    ValueError: action space Box(-2.0, 2.0, (1,), float32) is not Discrete: ...
     """
     obs, act = env.observation_space, env.action_space
     if isinstance(obs, spaces.Discrete):

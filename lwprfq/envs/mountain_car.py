@@ -9,6 +9,8 @@ import numpy as np
 
 from .base import Environment
 
+__all__ = ["MountainCar"]
+
 
 class MountainCar(Environment):
     """A car with too little power to climb the right hill directly.

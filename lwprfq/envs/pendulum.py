@@ -9,6 +9,8 @@ import numpy as np
 
 from .base import Environment
 
+__all__ = ["InvertedPendulum"]
+
 
 class InvertedPendulum(Environment):
     """Balance a pendulum hinged on a cart by pushing the cart.

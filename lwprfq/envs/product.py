@@ -6,6 +6,8 @@ import numpy as np
 
 from .base import Environment
 
+__all__ = ["NoiseProblem", "Product"]
+
 
 class NoiseProblem(Environment):
     """One irrelevant state dimension: redrawn uniformly after every step.

@@ -92,6 +92,15 @@ class NoiseInputs(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstructo
         An environment with a 1-D ``Box`` observation space.
     n_noise : int
         The number of inputs appended (0 leaves the observation as it is).
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> from lwprfq.envs.wrappers import NoiseInputs
+    >>> env = NoiseInputs(gymnasium.make("CartPole-v1"), 3)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, bool(abs(obs[4:]).max() <= 1.0)
+    ((7,), True)
     """
 
     def __init__(self, env, n_noise: int):
@@ -116,5 +125,16 @@ def make_robot(env_id: str, levels, n_noise: int = 0, **kwargs):
     The environment keeps its own time limit and reward; a factory for
     :func:`lwprfq.fitted_q.rollouts.evaluate_policy` is ``functools.partial(make_robot,
     env_id, levels, n_noise)``.
+
+    Examples
+    --------
+    gymnasium's pendulum swing-up, its torque in three levels, two noise inputs
+    (``make_robot("InvertedPendulum-v5", (-3.0, 0.0, 3.0))`` makes notebook 07's
+    robot, with the ``mujoco`` extra):
+
+    >>> from lwprfq.envs.wrappers import make_robot
+    >>> env = make_robot("Pendulum-v1", (-2.0, 0.0, 2.0), n_noise=2)
+    >>> env.observation_space.shape, env.action_space
+    ((5,), Discrete(3))
     """
     return NoiseInputs(DiscreteActions(gymnasium.make(env_id, **kwargs), levels), n_noise)

@@ -14,10 +14,24 @@ import numpy as np
 
 from ..utils.validation import as_generator
 
+__all__ = ["EpisodeLengths", "StepsToGoal", "average_length", "bellman_residual", "random_policy",
+           "sample_bellman_residual", "steps_to_goal"]
+
 
 @dataclass(frozen=True)
 class StepsToGoal:
-    """E[n]: the mean steps to the goal over the starts that reach it."""
+    """E[n]: the mean steps to the goal over the starts that reach it (what :func:`steps_to_goal` returns).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import MountainCar, steps_to_goal
+    >>> car = MountainCar()
+    >>> push = lambda s: np.where(s[:, 1] < 0, 0, 2)    # push along the velocity: a good policy by hand
+    >>> res = steps_to_goal(car, push, car.sample_starts(50, np.random.default_rng(0)), 500)
+    >>> res.success_fraction, res.steps.shape
+    (1.0, (50,))
+    """
 
     mean_steps: float  #: E[n] over successful starts (NaN if none succeeds)
     success_fraction: float  #: fraction of starts reaching the goal in time
@@ -26,7 +40,18 @@ class StepsToGoal:
 
 @dataclass(frozen=True)
 class EpisodeLengths:
-    """Mean episode length before termination, capped at ``max_steps``."""
+    """Mean episode length before termination, capped at ``max_steps`` (what :func:`average_length` returns).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import InvertedPendulum, average_length
+    >>> pendulum = InvertedPendulum()
+    >>> res = average_length(pendulum, lambda s: np.ones(len(s), int), np.zeros((20, 2)), 3000,
+    ...                      rng=np.random.default_rng(0))    # no force at all: the pole falls
+    >>> bool(res.mean_length < 100), res.lengths.shape
+    (True, (20,))
+    """
 
     mean_length: float  #: exact when ``complete``, else a lower bound
     lengths: np.ndarray  #: per start; a lower bound for unfinished ones if not complete
@@ -150,6 +175,15 @@ def sample_bellman_residual(q, transitions, gamma: float) -> float:
     (``r`` alone after a terminal step): the residual Fitted-Q itself sees,
     one drawn s' per pair instead of the expectation, so that it includes
     the variance of the dynamics.  Q = 0 scores ``mean(r^2)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import Transitions
+    >>> from lwprfq.fitted_q.evaluation import sample_bellman_residual
+    >>> T = Transitions([[0.0], [1.0]], [0, 1], [0.0, 2.0], [[1.0], [2.0]], [False, True])
+    >>> sample_bellman_residual(lambda s: np.zeros((len(s), 2)), T, 0.9)    # Q = 0: mean(r^2)
+    2.0
     """
     T = transitions
     q_sa = np.asarray(q(T.states))[np.arange(len(T)), T.actions]

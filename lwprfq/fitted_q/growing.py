@@ -31,7 +31,17 @@ __all__ = ["GrowingBatch", "growing_batch"]
 
 @dataclass
 class GrowingBatch:
-    """What :func:`growing_batch` gathered and learnt."""
+    """What :func:`growing_batch` gathered and learnt (its example makes one).
+
+    Examples
+    --------
+    >>> from lwprfq.fitted_q.growing import GrowingBatch
+    >>> from lwprfq.fitted_q.rollouts import random_transitions
+    >>> run = GrowingBatch(random_transitions("CartPole-v1", 2, seed=0), learner=None,
+    ...                    rounds=[{"n_transitions": 40, "success": 0.5}, {"n_transitions": 90, "success": 1.0}])
+    >>> run.first_success(), run.first_success(share=0.5)
+    (90, 40)
+    """
 
     data: Transitions  #: every transition gathered, the random episodes first, then round by round
     learner: object  #: the last round's fitted learner

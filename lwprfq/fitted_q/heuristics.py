@@ -22,15 +22,41 @@ import numpy as np
 
 from .transitions import Transitions
 
+__all__ = ["SectionVI", "global_init_D", "local_init_D", "metric_for_step", "nearest_field_init_D",
+           "normalised_steps"]
+
 
 def normalised_steps(T: Transitions, mean, scale) -> np.ndarray:
-    """|s' - s| per dimension, in normalised units, of the non-terminal transitions."""
+    """|s' - s| per dimension, in normalised units, of the non-terminal transitions.
+
+    Examples
+    --------
+    >>> from lwprfq import Transitions
+    >>> from lwprfq.fitted_q.heuristics import normalised_steps
+    >>> T = Transitions([[0.0, 0.0], [1.0, 0.0]], [0, 0], [0.0, 0.0], [[0.5, 0.2], [9.0, 9.0]], [False, True])
+    >>> normalised_steps(T, mean=[0.0, 0.0], scale=[0.5, 0.1]).tolist()    # the terminal row is left out
+    [[1.0, 2.0]]
+    """
     keep = ~T.terminal
     return np.abs((T.next_states[keep] - T.states[keep]) / np.asarray(scale))
 
 
 def metric_for_step(step, factor: float = 1.5, w_gen: float = 0.2) -> np.ndarray:
-    """Diagonal metric whose activation is ``w_gen`` at ``factor * step``."""
+    """Diagonal metric whose activation is ``w_gen`` at ``factor * step``.
+
+    Examples
+    --------
+    A field with this metric activates a state ``factor * step`` away from its
+    centre at exactly ``w_gen`` (Gaussian kernel, ``exp(-q / 2)``):
+
+    >>> import numpy as np
+    >>> from lwprfq.fitted_q.heuristics import metric_for_step
+    >>> D = metric_for_step([0.1, 0.2])
+    >>> D.round(2).tolist()
+    [143.06, 35.77]
+    >>> float(np.exp(-0.5 * D[0] * (1.5 * 0.1) ** 2).round(6))
+    0.2
+    """
     if factor <= 0 or not 0 < w_gen < 1:
         raise ValueError(f"need factor > 0 and 0 < w_gen < 1, got {factor} and {w_gen}")
     step = np.maximum(np.asarray(step, dtype=np.float64), 1e-12)
@@ -38,7 +64,17 @@ def metric_for_step(step, factor: float = 1.5, w_gen: float = 0.2) -> np.ndarray
 
 
 def global_init_D(T: Transitions, mean, scale, factor: float = 1.5, w_gen: float = 0.2) -> np.ndarray:
-    """One diagonal metric for the run, from the mean step of all transitions."""
+    """One diagonal metric for the run, from the mean step of all transitions.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import MountainCar, random_trajectories
+    >>> from lwprfq.fitted_q.heuristics import global_init_D
+    >>> data = random_trajectories(MountainCar(), 10, 100, rng=np.random.default_rng(0))
+    >>> global_init_D(data, *data.standardisation()).shape    # one metric per input: position and velocity
+    (2,)
+    """
     return metric_for_step(normalised_steps(T, mean, scale).mean(axis=0), factor, w_gen)
 
 
@@ -48,6 +84,15 @@ def local_init_D(T: Transitions, mean, scale, factor: float = 1.5, w_gen: float 
     Row i is the initial metric of a field created by transition i (whose
     state is the new field's centre): "the mean area covered between two
     successive states of which one of them is close to the center".
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import MountainCar, random_trajectories
+    >>> from lwprfq.fitted_q.heuristics import local_init_D
+    >>> data = random_trajectories(MountainCar(), 10, 100, rng=np.random.default_rng(0))
+    >>> local_init_D(data, *data.standardisation()).shape == (len(data), 2)    # a metric for every training state
+    True
     """
     from scipy.spatial import cKDTree
 
@@ -65,6 +110,16 @@ def nearest_field_init_D(model, X: np.ndarray) -> np.ndarray:
     """Per row of X, the diagonal metric of the nearest receptive field of ``model``.
 
     Nearest by Euclidean distance in the model's (normalised) input space.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.fitted_q.heuristics import nearest_field_init_D
+    >>> X = np.linspace(-1, 1, 200)[:, None]
+    >>> model = LWPR(init_D=50.0).fit(X, np.sin(3 * X[:, 0]))
+    >>> nearest_field_init_D(model, [[0.0], [0.5]]).round(1).tolist()    # D is not learnt here: the initial 50
+    [[50.0], [50.0]]
     """
     from scipy.spatial import cKDTree
 
@@ -90,7 +145,20 @@ class SectionVI:
     nearest_after_first : bool, default=False
         From the second iteration on, give a new field the metric of the
         nearest field of the previous iteration's model (for learnt D).
-    factor, w_gen, k : see :func:`metric_for_step` and :func:`local_init_D`., defaults 1.5, 0.2 and 10
+    factor, w_gen, k : see :func:`metric_for_step` and :func:`local_init_D`; defaults 1.5, 0.2 and 10
+
+    Examples
+    --------
+    Constant-D Fitted-Q on mountain car with each new field's metric from the
+    steps around its centre:
+
+    >>> import numpy as np
+    >>> from lwprfq import FittedQ, LWPRRegressor, MountainCar, random_trajectories
+    >>> from lwprfq.fitted_q.heuristics import SectionVI
+    >>> data = random_trajectories(MountainCar(), 10, 100, rng=np.random.default_rng(0))
+    >>> fq = FittedQ(LWPRRegressor(), init_D_rows=SectionVI(data), max_iterations=5).fit(data)
+    >>> fq.n_iterations_, len(fq.models_)
+    (5, 3)
     """
 
     def __init__(self, transitions: Transitions, mode: str = "local", nearest_after_first: bool = False,

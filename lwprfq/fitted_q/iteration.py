@@ -20,10 +20,23 @@ from ..utils.validation import check_number
 from .regressors import LWPRRegressor
 from .transitions import Transitions
 
+__all__ = ["FittedQ", "Iteration", "OnlineFittedQ", "QLearner", "greedy_values", "q_bounds"]
+
 
 @dataclass
 class Iteration:
-    """What happened in one iteration (one pass, for the on-line variant)."""
+    """What happened in one iteration (one pass, for the on-line variant): an entry of ``history_``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import FittedQ, MountainCar, random_trajectories
+    >>> data = random_trajectories(MountainCar(), 10, 100, rng=np.random.default_rng(0))
+    >>> fq = FittedQ(max_iterations=3).fit(data)
+    >>> last = fq.history_[-1]
+    >>> last.iteration, len(last.n_rfs), last.delta > 0
+    (3, 3, True)
+    """
 
     iteration: int
     delta: float  #: sup-norm change of Q on the training inputs
@@ -43,6 +56,28 @@ class QLearner:
     ``n_actions_``/``state_dim_`` in ``fit``, and computes Q on normalised
     states in ``_q_normalised``; the rest -- checks, greedy policy, the
     iteration history and the stopping rules -- is shared.
+
+    Examples
+    --------
+    A myopic learner, Q(s, a) = the mean reward of action a, in a few lines
+    (``fit`` uses the shared checks and normalisation):
+
+    >>> import numpy as np
+    >>> from lwprfq import Transitions
+    >>> from lwprfq.fitted_q.iteration import QLearner
+    >>> class MeanReward(QLearner):
+    ...     _fitted_attribute = "means_"
+    ...     def fit(self, transitions, callback=None):
+    ...         T = self._check(transitions)
+    ...         self._set_normalisation(T)
+    ...         self.means_ = np.array([T.rewards[T.actions == a].mean() for a in range(T.n_actions)])
+    ...         return self
+    ...     def _q_normalised(self, Sn):
+    ...         return np.tile(self.means_, (len(Sn), 1))
+    >>> T = Transitions([[0.0], [1.0], [2.0]], [0, 1, 1], [0.0, 1.0, 3.0], [[1.0], [2.0], [3.0]], [False] * 3)
+    >>> learner = MeanReward().fit(T)
+    >>> learner.q_values([[5.0]]).tolist(), learner.greedy_action([[5.0]]).tolist()
+    ([[0.0, 2.0]], [1])
     """
 
     _fitted_attribute = "models_"
@@ -363,6 +398,14 @@ def q_bounds(rewards, gamma: float) -> tuple[float, float]:
     Precisely ``[min(r_min, r_min / (1 - gamma)), max(r_max, r_max / (1 - gamma))]``: where every reward is
     positive (or every one negative) an episode can still end after one step, so the bound nearer 0 is the
     reward itself.  Fitted-Q's exact iterates stay in it; a fitted Q outside it by much has diverged.
+
+    Examples
+    --------
+    >>> from lwprfq.fitted_q.iteration import q_bounds
+    >>> [round(b, 6) for b in q_bounds([-1.0, 0.0], 0.95)]    # the pendulum's rewards
+    [-20.0, 0.0]
+    >>> [round(b, 6) for b in q_bounds([1.0], 0.9)]           # CartPole's: an episode may end after one step
+    [1.0, 10.0]
     """
     r = np.asarray(rewards, dtype=np.float64)
     r_min, r_max = float(r.min()), float(r.max())
@@ -393,6 +436,13 @@ def greedy_values(q: np.ndarray) -> np.ndarray:
     1.4 of 8.6 ms.  A constant-D Fitted-Q iteration on mountain car's 500
     trajectories spent 8.5 ms less, its whole fit 1.27x faster.  The values
     are the same (a maximum does not round; a NaN propagates in both).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq.fitted_q.iteration import greedy_values
+    >>> greedy_values(np.array([[1.0, 3.0, 2.0], [0.0, -1.0, -2.0]]))
+    array([3., 0.])
     """
     return functools.reduce(np.maximum, q.T)
 

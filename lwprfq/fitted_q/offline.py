@@ -29,6 +29,8 @@ import numpy as np
 
 from .transitions import Transitions
 
+__all__ = ["episodes_of", "load_minari", "save_minari"]
+
 
 def require_minari():
     """The minari package, or an ImportError saying how to install it."""
@@ -127,7 +129,16 @@ def _env_id(ds) -> str:
 
 
 def episodes_of(transitions: Transitions) -> list[slice]:
-    """The episodes of ``transitions``: a new one after a terminal step or where s' is not the next row's s."""
+    """The episodes of ``transitions``: a new one after a terminal step or where s' is not the next row's s.
+
+    Examples
+    --------
+    >>> from lwprfq import Transitions
+    >>> from lwprfq.fitted_q.offline import episodes_of
+    >>> T = Transitions([[0.0], [1.0], [5.0]], [0, 0, 0], [0.0, 0.0, 0.0], [[1.0], [2.0], [6.0]], [False, False, True])
+    >>> episodes_of(T)    # row 2 does not start where row 1 ended
+    [slice(0, 2, None), slice(2, 3, None)]
+    """
     T = transitions
     if len(T) == 0:
         return []
@@ -147,6 +158,22 @@ def save_minari(transitions: Transitions, dataset_id: str, root=None, env=None, 
     ``env`` (an id or spec) gives the spaces and lets users recreate the environment; without it the
     observations are an unbounded float64 ``Box`` and the actions a ``Discrete``, or with ``levels`` a 1-D
     ``Box`` of the levels' forces.  Minari's own names for the rest (author, ...) are passed through.
+
+    Examples
+    --------
+    Random CartPole episodes written as a dataset, and opened with minari's own class (with ``root`` as
+    ``MINARI_DATASETS_PATH``, ``minari.load_dataset("cartpole/random-v0")`` finds it too):
+
+    >>> import tempfile
+    >>> import minari
+    >>> from lwprfq.fitted_q.offline import save_minari
+    >>> from lwprfq.fitted_q.rollouts import random_transitions
+    >>> folder = save_minari(random_transitions("CartPole-v1", 4, seed=1), "cartpole/random-v0",
+    ...                      root=tempfile.mkdtemp(), env="CartPole-v1")
+    >>> folder.parent.name, folder.name
+    ('cartpole', 'random-v0')
+    >>> minari.MinariDataset(folder / "data").total_episodes
+    4
     """
     minari = require_minari()
     import gymnasium

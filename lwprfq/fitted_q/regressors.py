@@ -17,6 +17,8 @@ import numpy as np
 from ..lwpr import LWPR
 from .heuristics import SectionVI, global_init_D
 
+__all__ = ["LWPRRegressor", "Tabular"]
+
 #: the word for ``d`` that sizes the fields by section VI's heuristic
 HEURISTIC = "heuristic"
 

@@ -123,7 +123,17 @@ def _next_action(policy, obs, epsilon: float, n_actions: int, rng: np.random.Gen
 
 @dataclass(frozen=True)
 class GymEvaluation:
-    """What a policy did in ``len(returns)`` episodes of a gymnasium environment."""
+    """What a policy did in ``len(returns)`` episodes of a gymnasium environment (what :func:`evaluate_policy`
+    returns).
+
+    Examples
+    --------
+    >>> from lwprfq.fitted_q.rollouts import evaluate_policy
+    >>> ev = evaluate_policy("CartPole-v1", lambda obs: (obs[:, 2] > 0).astype(int), n_episodes=4, seed=0,
+    ...                      success="survived")
+    >>> type(ev).__name__, ev.returns.shape, bool(ev.mean_return == ev.mean_length)    # CartPole pays 1 a step
+    ('GymEvaluation', (4,), True)
+    """
 
     mean_return: float  #: undiscounted return, averaged over episodes
     mean_length: float  #: steps per episode
@@ -166,6 +176,17 @@ def evaluate_policy(env, policy, n_episodes: int = 100, seed=None, max_steps: in
 
     The policy must return integer action indices, 0-based and below the
     number of actions; anything else is refused with a ValueError naming it.
+
+    Examples
+    --------
+    CartPole balanced by pushing towards the side the pole leans to, over 10 episodes:
+
+    >>> import numpy as np
+    >>> from lwprfq.fitted_q.rollouts import evaluate_policy
+    >>> lean = lambda obs: (obs[:, 2] + 0.5 * obs[:, 3] > 0).astype(int)
+    >>> ev = evaluate_policy("CartPole-v1", lean, n_episodes=10, seed=0, success="survived")
+    >>> ev.lengths.shape, ev.success_rule, bool(ev.mean_length > 100)
+    ((10,), 'survived', True)
     """
     n_episodes = check_number(n_episodes, "n_episodes", low=1, integer=True)
     if success not in (None, "terminated", "survived"):

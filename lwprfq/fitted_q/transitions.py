@@ -20,6 +20,8 @@ from .._version import __version__
 from ..utils.io import atomic_write
 from ..utils.validation import as_generator
 
+__all__ = ["Transitions", "load_transitions", "random_trajectories"]
+
 FIELDS = ("states", "actions", "rewards", "next_states", "terminal")
 
 

@@ -33,9 +33,24 @@ from . import _layout as L
 VERSION = -1  #: the C library's binary format version (``LWPR_BINIO_VERSION``)
 KERNELS = ("gaussian", "bisquare")  #: ``LWPR_Kernel``: 0 Gaussian, 1 bisquare
 
+#: what a user calls: :meth:`LWPR.load <lwprfq.LWPR.load>` and :meth:`LWPR.save <lwprfq.LWPR.save>` are built on these
+__all__ = ["LWPRFileError", "read", "write"]
+
 
 class LWPRFileError(ValueError):
-    """A file that is not a model of the LWPR C library, or a damaged one: names the file and what is wrong."""
+    """A file that is not a model of the LWPR C library, or a damaged one: names the file and what is wrong.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from lwprfq import LWPR
+    >>> bad = pathlib.Path(tempfile.mkdtemp()) / "notes.bin"
+    >>> _ = bad.write_text("not a model")
+    >>> LWPR.load(bad)
+    Traceback (most recent call last):
+    ...
+    lwprfq.lwpr.cformat.LWPRFileError: .../notes.bin: not a model of the LWPR C library: ...
+    """
 
     def __init__(self, path, reason: str):
         self.path = Path(path)
@@ -343,6 +358,18 @@ def read(path) -> tuple[dict, list]:
     ``kernel``, ``init_D``, ...), ``outputs`` per output ``(n_pruned, fields)``
     (see :func:`checked`): plain data, which :meth:`LWPR.load
     <lwprfq.LWPR.load>` assembles into a model.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import numpy as np
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.lwpr.cformat import read
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "model.bin"
+    >>> LWPR(init_D=25.0).fit(np.linspace(-1, 1, 50)[:, None], np.linspace(-1, 1, 50) ** 2).save(path)
+    >>> head, outputs = read(path)
+    >>> head["nIn"], head["nOut"], len(outputs)
+    (1, 1, 1)
     """
     path = Path(path)
     data = path.read_bytes()  # FileNotFoundError for a missing file, as open() gives
@@ -482,7 +509,24 @@ def _atomic(path, data: bytes) -> None:
 
 def write(head: dict, outputs: list, path, format: str | None = None) -> None:
     """Write a model's ``(head, outputs)`` in one of the C library's formats: ``"xml"``, or ``"binary"`` (the
-    default unless the file's suffix is ``.xml``)."""
+    default unless the file's suffix is ``.xml``).
+
+    Examples
+    --------
+    A binary file written again as XML; both read back to the same model:
+
+    >>> import tempfile, pathlib
+    >>> import numpy as np
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.lwpr.cformat import read, write
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> X = np.linspace(-1, 1, 50)[:, None]
+    >>> LWPR(init_D=25.0).fit(X, np.sin(3 * X[:, 0])).save(folder / "model.bin")
+    >>> write(*read(folder / "model.bin"), folder / "model.xml")
+    >>> a, b = LWPR.load(folder / "model.bin"), LWPR.load(folder / "model.xml")
+    >>> bool(np.array_equal(a.predict(X), b.predict(X)))
+    True
+    """
     fmt = format if format is not None else ("xml" if Path(path).suffix.lower() == ".xml" else "binary")
     if fmt not in ("binary", "xml"):
         raise ValueError(f"format must be 'binary' or 'xml', got {format!r}")

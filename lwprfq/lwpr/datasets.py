@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["cross2d", "cross_data"]
+
 
 def cross2d(X: np.ndarray) -> np.ndarray:
     """The "cross" function of the first two inputs (any further inputs are irrelevant to it).
@@ -45,6 +47,13 @@ def cross_data(n: int = 500, n_in: int = 2, noise: float = 0.1, seed=0) -> tuple
     -------
     X : ndarray of shape (n, n_in)
     y : ndarray of shape (n,)
+
+    Examples
+    --------
+    >>> from lwprfq.lwpr.datasets import cross_data
+    >>> X, y = cross_data(200, n_in=3, seed=1)
+    >>> X.shape, y.shape
+    ((200, 3), (200,))
     """
     if n_in < 2:
         raise ValueError(f"n_in must be at least 2 (the cross function has two inputs), got {n_in!r}")

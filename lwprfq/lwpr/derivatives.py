@@ -30,6 +30,9 @@ from . import _prediction as prediction
 
 inline, jit = arithmetic.inline, arithmetic.jit
 
+#: none: a user calls the methods of LWPR that are built on it (predict_jacobian, predict_hessian, max_activation)
+__all__ = []
+
 
 def field_maps(store, gathered: tuple, n_in: int) -> tuple:
     """The trusted fields' arrays the kernels read: centre, metric, the field table (beta0, slope, mean: see

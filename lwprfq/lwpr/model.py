@@ -21,6 +21,8 @@ _FLOAT64 = np.dtype(np.float64)
 _STATE_NAMES = frozenset({"stores_", "n_data_", "n_in_", "n_out_"})
 _FLOAT_TYPES = (float, np.float64)
 
+__all__ = ["LWPR", "ReceptiveFields"]
+
 
 def _full(mats: np.ndarray) -> np.ndarray:
     """Metric arrays of shape (K, N, N) from either layout of the store (see ``_layout``)."""

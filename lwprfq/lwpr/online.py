@@ -25,9 +25,21 @@ from .model import fitted_arguments, is_plain, start_afresh
 
 CUTOFF = 0.001  # LWPR.predict's default
 
+__all__ = ["compiled_pass_applies", "lwpr_pass"]
+
 
 def compiled_pass_applies(models) -> bool:
-    """True for LWPR models of one output, one parameter set, unit normalisation."""
+    """True for LWPR models of one output, one parameter set, unit normalisation.
+
+    Examples
+    --------
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.lwpr.online import compiled_pass_applies
+    >>> compiled_pass_applies([LWPR(init_D=4.0), LWPR(init_D=4.0)])
+    True
+    >>> compiled_pass_applies([LWPR(init_D=4.0), LWPR(init_D=9.0)])    # two parameter sets: the Python pass
+    False
+    """
     if not models or not all(is_plain(m) for m in models):
         return False
     first = models[0].get_params()
@@ -38,7 +50,40 @@ def compiled_pass_applies(models) -> bool:
 
 
 def lwpr_pass(models, S, A, R, S2, terminal, gamma) -> None:
-    """One on-line pass over the transitions, updating ``models`` in place."""
+    """One on-line pass over the transitions, updating ``models`` in place.
+
+    Parameters
+    ----------
+    models : list of LWPR
+        One model per action, fitted or new (:func:`compiled_pass_applies` must hold).
+    S, S2 : ndarray of shape (n, d)
+        States and next states, as the models see them (normalised).
+    A : ndarray of shape (n,) of int
+        Actions taken, indices into ``models``.
+    R : ndarray of shape (n,)
+        Rewards.
+    terminal : ndarray of shape (n,) of bool
+        Whether ``S2`` ends its episode (then the target is ``R`` alone).
+    gamma : float
+        Discount factor.
+
+    Examples
+    --------
+    Two actions on a chain where action 1 is rewarded: after some passes, Q(s, 1) > Q(s, 0).
+
+    >>> import numpy as np
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.lwpr.online import lwpr_pass
+    >>> rng = np.random.default_rng(0)
+    >>> S = rng.uniform(-1, 1, (400, 1)); A = rng.integers(0, 2, 400)
+    >>> R = A.astype(float); S2 = np.clip(S + 0.1, -1, 1); terminal = np.zeros(400, bool)
+    >>> models = [LWPR(init_D=4.0), LWPR(init_D=4.0)]
+    >>> for _ in range(20):
+    ...     lwpr_pass(models, S, A, R, S2, terminal, 0.5)
+    >>> q0, q1 = (m.predict(np.zeros((1, 1)))[0] for m in models)
+    >>> bool(q1 > q0 > 0)
+    True
+    """
     n_in = S.shape[1]
     for m in models:
         if not hasattr(m, "n_in_"):

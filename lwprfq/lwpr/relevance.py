@@ -27,10 +27,22 @@ import numpy as np
 
 from .model import LWPR
 
+__all__ = ["Relevance", "relevance"]
+
 
 @dataclass(frozen=True)
 class Relevance:
-    """Per-field and overall shares of each input dimension."""
+    """Per-field and overall shares of each input dimension (what :func:`relevance` returns).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq.lwpr.relevance import Relevance
+    >>> r = Relevance(directions=np.array([[0.9, 0.1], [0.5, 0.5]]), metric=np.array([[0.8, 0.2], [0.6, 0.4]]),
+    ...               n_data=np.array([30.0, 10.0]))
+    >>> r.overall_directions.round(3).tolist()    # weighted by the fields' data, 3 to 1
+    [0.8, 0.2]
+    """
 
     directions: np.ndarray  #: (K, n_in) share of each input in the PLS directions of each trusted field
     metric: np.ndarray  #: (K, n_in) share of each input in the diagonal of each trusted field's D
@@ -48,7 +60,22 @@ class Relevance:
 
 
 def relevance(model: LWPR, output: int = 0) -> Relevance:
-    """The relevance of each input dimension to ``model`` (its trusted fields only)."""
+    """The relevance of each input dimension to ``model`` (its trusted fields only).
+
+    Examples
+    --------
+    The cross function of two inputs with a third that it ignores: the learnt
+    metrics give the third input the smallest share.
+
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.lwpr.datasets import cross_data
+    >>> from lwprfq.lwpr.relevance import relevance
+    >>> X, y = cross_data(2000, n_in=3, seed=0)
+    >>> model = LWPR(init_D=10.0, init_alpha=100.0, meta=True).fit(X, y)
+    >>> shares = relevance(model).overall_metric
+    >>> shares.shape, bool(shares.argmin() == 2)
+    ((3,), True)
+    """
     if not isinstance(model, LWPR):
         raise ValueError(f"relevance needs an LWPR model, got {type(model).__name__}")
     rf = model.receptive_fields(output)

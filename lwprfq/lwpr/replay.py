@@ -41,6 +41,8 @@ from . import _learning as learning
 from . import _prediction as prediction
 from .model import LWPR, checked_init_D_rows, is_plain, kernel_arguments, start_afresh
 
+__all__ = ["ConstantDPlan", "PredictionCache", "applies"]
+
 
 class ConstantDPlan:
     """The receptive-field structure of ``factory(n_in).fit(X, y)``, for any y.
@@ -53,7 +55,23 @@ class ConstantDPlan:
     X : array (n, n_in)
         The inputs, in the order they will be presented.
     init_D_rows : array (n, n_in), default=None
-        Per-row initial diagonal metrics (see :meth:`LWPR.partial_fit`).
+        Per-row initial diagonal metrics (see :meth:`LWPR.partial_fit <lwprfq.LWPR.partial_fit>`).
+
+    Examples
+    --------
+    One plan, many targets: each model is the one ``fit`` would learn, bit for bit.
+
+    >>> import numpy as np
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.lwpr.replay import ConstantDPlan
+    >>> X = np.random.default_rng(0).uniform(-1, 1, (300, 2))
+    >>> factory = lambda n_in: LWPR(init_D=9.0, update_D=False)
+    >>> plan = ConstantDPlan(factory, X)
+    >>> for y in (X[:, 0] ** 2, np.sin(3 * X[:, 1])):
+    ...     replayed, fitted = plan.fit(y), factory(2).fit(X, y)
+    ...     print(replayed.n_rfs == fitted.n_rfs, bool(np.array_equal(replayed.predict(X), fitted.predict(X))))
+    True True
+    True True
     """
 
     def __init__(self, factory, X: np.ndarray, init_D_rows=None):
@@ -102,7 +120,21 @@ class ConstantDPlan:
 
 
 class PredictionCache:
-    """``model.predict(Z)`` for the models of one plan, from cached activations."""
+    """``model.predict(Z)`` for the models of one plan, from cached activations (see
+    :meth:`ConstantDPlan.prediction_cache`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.lwpr.replay import ConstantDPlan
+    >>> X = np.random.default_rng(0).uniform(-1, 1, (300, 2))
+    >>> plan = ConstantDPlan(lambda n_in: LWPR(init_D=9.0, update_D=False), X)
+    >>> cache = plan.prediction_cache(X[:5])
+    >>> model = plan.fit(X[:, 0] * X[:, 1])
+    >>> bool(np.array_equal(cache.predict(model), model.predict(X[:5])))
+    True
+    """
 
     def __init__(self, plan: ConstantDPlan, Z: np.ndarray, cutoff: float):
         centres = np.zeros((plan.n_final, Z.shape[1]))
@@ -124,7 +156,15 @@ class PredictionCache:
 
 
 def applies(model) -> bool:
-    """Whether a freshly built regressor can use the plan."""
+    """Whether a freshly built regressor can use the plan.
+
+    Examples
+    --------
+    >>> from lwprfq import LWPR
+    >>> from lwprfq.lwpr.replay import applies
+    >>> applies(LWPR(update_D=False)), applies(LWPR(update_D=True))
+    (True, False)
+    """
     return is_plain(model) and not model.update_D
 
 

@@ -16,7 +16,14 @@ from .trees import ExtraTrees, PackedForest, require_sklearn
 
 
 def trees_available() -> bool:
-    """Whether scikit-learn, which the tree baseline needs, can be imported."""
+    """Whether scikit-learn, which the tree baseline needs, can be imported.
+
+    Examples
+    --------
+    >>> from lwprfq.fitted_q.baselines import trees_available
+    >>> trees_available()    # scikit-learn is a dependency of lwprfq
+    True
+    """
     try:
         require_sklearn()
     except ImportError:

@@ -34,6 +34,8 @@ from numba import njit
 
 from ..iteration import QLearner
 
+__all__ = ["LSPI", "GaussianRBF", "box_features", "pendulum_features"]
+
 
 class GaussianRBF:
     """Gaussian RBF features of (state, action): a constant and one bump per centre, per action.
@@ -52,6 +54,16 @@ class GaussianRBF:
     per-dimension Gaussians, ``exp(-z_1^2 / 2) * exp(-z_2^2 / 2) * ...``:
     the same function, with ``state_dim * len(axis)`` exponentials per state
     instead of one per centre (730 Gaussians in 6-D: 18 instead of 729).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq.fitted_q.baselines import GaussianRBF
+    >>> features = GaussianRBF.grid([(-1.0, 0.0, 1.0), (-1.0, 1.0)], sigma=1.0)
+    >>> features, features.n_basis
+    (GaussianRBF(6 centres in 2-D), 7)
+    >>> features.basis(np.array([[0.0, 1.0]])).round(3)    # the constant, then the centre at (0, 1) is 1
+    array([[1.   , 0.082, 0.607, 0.135, 1.   , 0.082, 0.607]])
     """
 
     def __init__(self, centres, sigma=1.0):
@@ -105,13 +117,28 @@ def pendulum_features(n_noise: int = 0) -> GaussianRBF:
     [-1, 1]) the grid is extended to them by 3 centres {-1/2, 0, 1/2} each
     -- a feature designer who does not know which inputs matter treats all
     alike -- so the block grows to ``1 + 3^(2 + n_noise)`` features.
+
+    Examples
+    --------
+    >>> from lwprfq.fitted_q.baselines import pendulum_features
+    >>> pendulum_features().n_basis, pendulum_features(n_noise=2).n_basis
+    (10, 82)
     """
     axes = [(-np.pi / 4, 0.0, np.pi / 4), (-1.0, 0.0, 1.0)] + [(-0.5, 0.0, 0.5)] * n_noise
     return GaussianRBF.grid(axes, 1.0)
 
 
 def box_features(low, high, n_per_dim: int) -> GaussianRBF:
-    """The same recipe on a bounded state box: ``n_per_dim`` evenly spaced centres per dimension, sigma = spacing."""
+    """The same recipe on a bounded state box: ``n_per_dim`` evenly spaced centres per dimension, sigma = spacing.
+
+    Examples
+    --------
+    >>> from lwprfq import MountainCar
+    >>> from lwprfq.fitted_q.baselines import box_features
+    >>> car = MountainCar()
+    >>> box_features(car.observation_low, car.observation_high, 5)
+    GaussianRBF(25 centres in 2-D)
+    """
     low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
     axes = [np.linspace(lo, hi, n_per_dim) for lo, hi in zip(low, high)]
     return GaussianRBF.grid(axes, (high - low) / (n_per_dim - 1))
@@ -135,6 +162,23 @@ class LSPI(QLearner):
     weights_ : array (n_actions, n_basis)
     history_, n_iterations_, stopped_by_ : as for :class:`~lwprfq.FittedQ`,
         an iteration being one policy evaluation and improvement.
+
+    Examples
+    --------
+    LSPI's own pendulum experiment in small: its features, random episodes, and
+    the greedy policy's balancing time from 20 starts (3000 steps at most):
+
+    >>> import numpy as np
+    >>> from lwprfq import InvertedPendulum, average_length, random_trajectories
+    >>> from lwprfq.fitted_q.baselines import LSPI, pendulum_features
+    >>> pendulum = InvertedPendulum()
+    >>> data = random_trajectories(pendulum, 300, 100, rng=np.random.default_rng(0))
+    >>> lspi = LSPI(pendulum_features()).fit(data)
+    >>> lspi.weights_.shape, lspi.stopped_by_
+    ((3, 10), 'tol')
+    >>> res = average_length(pendulum, lspi.greedy_action, np.zeros((20, 2)), 3000, rng=np.random.default_rng(1))
+    >>> print(f"balanced {res.mean_length:.0f} steps on average")
+    balanced ... steps on average
     """
 
     _fitted_attribute = "weights_"

@@ -36,6 +36,8 @@ import numpy as np
 from ...utils.exceptions import not_fitted
 from ...utils.validation import as_float_array, as_generator, check_number
 
+__all__ = ["NFQ", "Perceptron", "forward", "gradient", "rprop"]
+
 # Riedmiller & Braun (1993)'s parameters
 RPROP_DELTA0 = 0.1
 RPROP_ETA_PLUS = 1.2
@@ -165,7 +167,19 @@ class Perceptron:
 
 
 def forward(weights, X: np.ndarray) -> list:
-    """The activations of every layer, the inputs first."""
+    """The activations of every layer, the inputs first.
+
+    ``weights[l]`` is an (inputs + 1, units) matrix whose last row holds the
+    biases; every unit is a logistic sigmoid.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq.fitted_q.baselines.nfq import forward
+    >>> weights = [np.zeros((3, 5)), np.zeros((6, 1))]    # 2 inputs, 5 hidden units, 1 output
+    >>> [a.shape for a in forward(weights, np.ones((4, 2)))], float(forward(weights, np.ones((1, 2)))[-1][0, 0])
+    ([(4, 2), (4, 5), (4, 1)], 0.5)
+    """
     acts = [X]
     for W in weights:
         acts.append(_sigmoid(acts[-1] @ W[:-1] + W[-1]))
@@ -173,7 +187,22 @@ def forward(weights, X: np.ndarray) -> list:
 
 
 def gradient(weights, X: np.ndarray, y: np.ndarray) -> list:
-    """d/dW of the summed squared error 1/2 sum (net(x) - y)^2, by backpropagation."""
+    """d/dW of the summed squared error 1/2 sum (net(x) - y)^2, by backpropagation.
+
+    Examples
+    --------
+    Equal to a central difference of the error:
+
+    >>> import numpy as np
+    >>> from lwprfq.fitted_q.baselines.nfq import forward, gradient
+    >>> rng = np.random.default_rng(0)
+    >>> weights, X, y = [rng.normal(size=(3, 4)), rng.normal(size=(5, 1))], rng.normal(size=(10, 2)), rng.random(10)
+    >>> error = lambda w: 0.5 * np.sum((forward(w, X)[-1][:, 0] - y) ** 2)
+    >>> bumped = [w.copy() for w in weights]; bumped[0][1, 2] += 1e-6
+    >>> dipped = [w.copy() for w in weights]; dipped[0][1, 2] -= 1e-6
+    >>> bool(np.isclose(gradient(weights, X, y)[0][1, 2], (error(bumped) - error(dipped)) / 2e-6))
+    True
+    """
     acts = forward(weights, X)
     delta = (acts[-1][:, 0] - y)[:, None] * acts[-1] * (1.0 - acts[-1])
     grads = [None] * len(weights)
@@ -192,6 +221,17 @@ def rprop(weights, X: np.ndarray, y: np.ndarray, epochs: int) -> list:
     its sign and halved when the sign changes; on a change the previous
     step is taken back and the next update skipped.  Only the gradient's
     sign is used, so the error's scale does not matter.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lwprfq.fitted_q.baselines.nfq import forward, rprop
+    >>> rng = np.random.default_rng(0)
+    >>> X = rng.uniform(-1, 1, (200, 1)); y = 0.5 + 0.4 * np.sin(3 * X[:, 0])
+    >>> w0 = [rng.uniform(-0.5, 0.5, (2, 5)), rng.uniform(-0.5, 0.5, (6, 1))]
+    >>> mse = lambda w: float(np.mean((forward(w, X)[-1][:, 0] - y) ** 2))
+    >>> bool(mse(rprop(w0, X, y, 300)) < 0.1 * mse(w0))
+    True
     """
     w = [W.copy() for W in weights]
     step = [np.full(W.shape, RPROP_DELTA0) for W in w]

@@ -21,9 +21,18 @@ import numpy as np
 from ...utils.exceptions import not_fitted
 from ...utils.validation import as_float_array, as_generator
 
+__all__ = ["ExtraTrees", "PackedForest", "require_sklearn"]
+
 
 def require_sklearn():
-    """scikit-learn's ``ExtraTreesRegressor``, or an ImportError naming the extra to install."""
+    """scikit-learn's ``ExtraTreesRegressor``, or an ImportError naming the extra to install.
+
+    Examples
+    --------
+    >>> from lwprfq.fitted_q.baselines import require_sklearn
+    >>> require_sklearn().__name__
+    'ExtraTreesRegressor'
+    """
     try:
         from sklearn.ensemble import ExtraTreesRegressor
     except ImportError as err:  # pragma: no cover - depends on the environment
@@ -46,6 +55,18 @@ class ExtraTrees:
     random_state : int, numpy.random.Generator or None, default=None
         Each ensemble built by the factory draws its scikit-learn seed from
         this generator, so a Fitted-Q run is reproducible from one seed.
+
+    Examples
+    --------
+    Tree-based Fitted-Q (Ernst et al. 2005) on random mountain-car trajectories:
+
+    >>> import numpy as np
+    >>> from lwprfq import FittedQ, MountainCar, random_trajectories
+    >>> from lwprfq.fitted_q.baselines import ExtraTrees
+    >>> data = random_trajectories(MountainCar(), 20, 100, rng=np.random.default_rng(0))
+    >>> fq = FittedQ(ExtraTrees(n_estimators=10, random_state=0), action_input=True, max_iterations=5).fit(data)
+    >>> fq.q_values(data.states[:2]).shape, type(fq.models_[0]).__name__
+    ((2, 3), 'PackedForest')
     """
 
     def __init__(self, n_estimators=50, min_samples_split=2, max_features=None, random_state=None):
@@ -77,6 +98,20 @@ class PackedForest:
     its trees; the fitted scikit-learn forest is then dropped -- the packed
     arrays are all prediction needs, and a fully grown forest on 10^5
     samples is large.
+
+    Examples
+    --------
+    The same predictions as scikit-learn's, from the packed trees:
+
+    >>> import numpy as np
+    >>> from sklearn.ensemble import ExtraTreesRegressor
+    >>> from lwprfq.fitted_q.baselines import PackedForest
+    >>> rng = np.random.default_rng(0)
+    >>> X, y = rng.uniform(-1, 1, (300, 2)), rng.normal(size=300)
+    >>> ours = PackedForest(ExtraTreesRegressor(n_estimators=5, random_state=0), 2).fit(X, y)
+    >>> theirs = ExtraTreesRegressor(n_estimators=5, random_state=0).fit(X, y)
+    >>> bool(np.array_equal(ours.predict(X), theirs.predict(X)))
+    True
     """
 
     def __init__(self, estimator, n_in: int):
