@@ -16,7 +16,7 @@ CHECKOUT = PACKAGE.parent
 
 
 def test_ruff_finds_nothing():
-    proc = subprocess.run([sys.executable, "-m", "ruff", "check", "lwprfq", "tests", "conftest.py"],
+    proc = subprocess.run([sys.executable, "-m", "ruff", "check", "lwprfq", "tests", "conftest.py", "docs/conf.py"],
                           capture_output=True, text=True, cwd=CHECKOUT)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 

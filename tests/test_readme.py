@@ -1,4 +1,4 @@
-"""The code shown in README.md runs as shown and prints what the README says it prints."""
+"""The code shown in README.md and in the user guide runs as shown and prints what the page says it prints."""
 
 from __future__ import annotations
 
@@ -9,18 +9,30 @@ from pathlib import Path
 
 import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
-#: every python block, with the output the README shows after it ("It prints:" and a text block)
-BLOCKS = re.findall(r"```python\n(.*?)```\n(?:\nIt prints:\n\n```text\n(.*?)```\n)?", README.read_text(), re.S)
+CHECKOUT = Path(__file__).resolve().parents[1]
+README = CHECKOUT / "README.md"
+#: the guide's own pages (most of the guide includes the README's sections, whose blocks are run from the README)
+GUIDE = sorted((CHECKOUT / "docs" / "guide").glob("*.md"))
+PYTHON_BLOCK = re.compile(r"```python\n(.*?)```\n(?:\nIt prints:\n\n```text\n(.*?)```\n)?", re.S)
+
+
+def blocks(page: Path) -> list[tuple[str, str]]:
+    """Every python block of ``page``, with the output the page shows after it ("It prints:" and a text block)."""
+    return PYTHON_BLOCK.findall(page.read_text())
+
+
+BLOCKS = [(page, code, shown) for page in [README, *GUIDE] for code, shown in blocks(page)]
 
 
 def test_every_python_block_shows_its_output():
-    assert len(BLOCKS) >= 4 and all(shown for _, shown in BLOCKS)
+    assert len(blocks(README)) >= 4 and all(shown for _, _, shown in BLOCKS)
+    assert any(page.name == "minari.md" for page, _, _ in BLOCKS)
 
 
-@pytest.mark.parametrize("block, shown", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
-def test_readme_block_prints_what_it_shows(block, shown):
+@pytest.mark.parametrize("page, block, shown", BLOCKS,
+                         ids=[f"{page.stem}-block{i}" for i, (page, _, _) in enumerate(BLOCKS)])
+def test_page_block_prints_what_it_shows(page, block, shown):
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
-        exec(compile(block, str(README), "exec"), {})
+        exec(compile(block, str(page), "exec"), {})
     assert out.getvalue() == shown

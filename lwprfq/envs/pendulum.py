@@ -25,7 +25,7 @@ class InvertedPendulum(Environment):
 
     integrated with classical fourth-order Runge-Kutta over DT with u held
     (the protocol's choice: LSPI does not state its integrator).  Reward 0
-    while |theta| <= pi/2; the step that leaves that range gives -1 and is
+    while ``|theta| <= pi/2``; the step that leaves that range gives -1 and is
     terminal.  Starts are uniform in [-1e-3, 1e-3]^2 (the paper).
 
     ==================  ========================================================

@@ -31,7 +31,7 @@ ACROBOT_COSTLY = ("learning_D", "trees", "lspi")  # 2 to 20 times the cost of co
 ACROBOT_RUNS = 10  # [choice] enough runs for intervals (about 2,000 task-seconds, mostly the trees and LSPI)
 #: a larger grid, every method at every size: about ten hours of task time, extrapolated linearly in the
 #: episodes from the committed records' times (trees and LSPI grow with the data); not computed. The call:
-#: python -c "from lwprfq.experiments import beyond; beyond.acrobot(**beyond.ACROBOT_FULL)"
+#: ``python -c "from lwprfq.experiments import beyond; beyond.acrobot(**beyond.ACROBOT_FULL)"``
 ACROBOT_FULL = {"sizes": (20, 50, 100, 200), "costly_sizes": (20, 50, 100, 200), "n_runs": 10}
 ACROBOT_EPISODES = 100  # [choice] evaluation episodes of the greedy policy
 LSPI_CENTRES = 3  # [choice] per input, over the observation box (3^6 = 729 features per action)

@@ -35,7 +35,7 @@ NFQ_SIZES = (50, 100, 150, 200)  # [ref] (300 and 400 as well at full scale)
 NFQ_RUNS = 50  # [ref] repetitions
 NFQ_TEST_EPISODES = 1000  # [ref]
 NFQ_TEST_STEPS = 3000  # [ref] 300 s of 0.1 s steps
-NFQ_ITERATIONS = 20  # [choice, measured in notebook 08] NFQ iterations on Riedmiller's protocol
+NFQ_ITERATIONS = 20  #: [choice, measured in notebook 08] NFQ iterations on Riedmiller's protocol
 NFQ_EPOCHS = 300  # [choice] Rprop epochs per iteration
 NFQ_Y_RANGE = (-1.0, 0.0)  # the pendulum's rewards 0 and -1 bound Q: Riedmiller's costs in [0, 1], negated
 #: the full-scale grid: Riedmiller's six sizes
@@ -119,6 +119,7 @@ def table1_nfq(sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS):
 # ----------------------------------------------------------------------------
 # The growing batch
 
+#: the learners the growing batch runs (:func:`growing_learner` builds them)
 GROWING_METHODS = ("constant_D", "learning_D", "online", "trees", "lspi", "nfq")
 #: [choice] the problems: the robots of notebook 07 (with k noise inputs) and Table I's pendulum
 GROWING_PROBLEMS = (("pendulum", 0), ("pendulum", 2), ("pendulum", 4), ("double_pendulum", 0), ("table1", 0))

@@ -41,6 +41,7 @@ ROBOTS = {"pendulum": "InvertedPendulum-v5", "double_pendulum": "InvertedDoubleP
 LEVELS = {"pendulum": (-3.0, 0.0, 3.0), "double_pendulum": (-1.0, 0.0, 1.0)}
 ROBOT_INPUTS = {"pendulum": 4, "double_pendulum": 9}
 NOISE = {"pendulum": (0, 2, 4), "double_pendulum": (0,)}  # [choice] Table II's test on the first robot only
+#: the learners of notebook 07 (:func:`make_robot_learner` builds them)
 METHODS = ("constant_D", "learning_D", "online", "trees", "lspi")
 LWPR_METHODS = METHODS[:3]
 SIZES = (300, 1000)  # [choice] random episodes: about 1,550 and 5,150 transitions (a random policy falls in ~5 steps)
@@ -57,7 +58,7 @@ D_SWEEP_SIZE = 1000
 HEURISTIC_FACTORS = (1.5, 3.0, 6.0)
 #: the full-scale grid: a third data size and 20 runs.  Extrapolated linearly in the episodes from the committed
 #: records' times it costs about ten times the committed grid (see notebook 07); not computed.  The call:
-#: python -c "from lwprfq.experiments import robots; robots.robots(**robots.ROBOTS_FULL)"
+#: ``python -c "from lwprfq.experiments import robots; robots.robots(**robots.ROBOTS_FULL)"``
 ROBOTS_FULL = {"sizes": (300, 1000, 3000), "n_runs": 20}
 
 

@@ -27,7 +27,7 @@ __all__ = ["SectionVI", "global_init_D", "local_init_D", "metric_for_step", "nea
 
 
 def normalised_steps(T: Transitions, mean, scale) -> np.ndarray:
-    """|s' - s| per dimension, in normalised units, of the non-terminal transitions.
+    """``|s' - s|`` per dimension, in normalised units, of the non-terminal transitions.
 
     Examples
     --------

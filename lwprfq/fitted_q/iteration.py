@@ -20,7 +20,7 @@ from ..utils.validation import check_number
 from .regressors import LWPRRegressor
 from .transitions import Transitions
 
-__all__ = ["FittedQ", "Iteration", "OnlineFittedQ", "QLearner", "greedy_values", "q_bounds"]
+__all__ = ["FittedQ", "Iteration", "OnlineFittedQ", "QLearner", "Q_RANGE_MARGIN", "greedy_values", "q_bounds"]
 
 
 @dataclass

@@ -9,7 +9,7 @@ block ``SUBM`` (its index, its number of fields, its number pruned) with a
 ``[RF]`` block per receptive field, and ``RPWL`` at the end.  Matrices are
 written column by column (``nIn`` values each, without the library's row
 padding), so column j of a file's matrix is our ``A[:, j]``.  The field
-statistics map one to one onto the packed store of :mod:`._layout`.
+statistics map one to one onto the packed store of ``lwprfq.lwpr._layout``.
 
 Deviations, stated: with ``diag_only`` our store keeps the diagonals of a
 field's metric, learning rates and meta-learning traces only (the C library
@@ -356,7 +356,7 @@ def read(path) -> tuple[dict, list]:
 
     ``head`` holds the model's values under the C library's names (``nIn``,
     ``kernel``, ``init_D``, ...), ``outputs`` per output ``(n_pruned, fields)``
-    (see :func:`checked`): plain data, which :meth:`LWPR.load
+    (checked by ``checked``): plain data, which :meth:`LWPR.load
     <lwprfq.LWPR.load>` assembles into a model.
 
     Examples

@@ -19,12 +19,12 @@ time in the package's vector lanes (``_lanes``): each field's state
 stays in cache while it runs through its own samples, instead of thousands
 of fields being visited for every sample.  The running means of x in each
 field do not depend on the targets either: they are computed once per plan
-(:func:`_means`), which costs ``n_in + 2`` floats of memory per update of a
+(``_means``), which costs ``n_in + 2`` floats of memory per update of a
 field and takes a division and the means' arithmetic out of every replayed
 update.
 
 The replay performs, for every field, the same floating-point operations in
-the same order as :meth:`LWPR.fit`; the resulting models, and the
+the same order as :meth:`LWPR.fit <lwprfq.LWPR.fit>`; the resulting models, and the
 predictions from the cached activations, are identical bit for bit (tested).
 """
 

@@ -13,6 +13,7 @@ from .common import group_by, markdown, mean_columns, success_columns
 from .paper import PAPER_TABLE1, PAPER_TABLE2, VARIANT_NAMES
 from .stats import interval_text, median_interval
 
+#: every method's name in the tables and legends, in the order they are shown
 METHOD_NAMES = VARIANT_NAMES | {"trees": "Fitted-Q + extra trees (Ernst et al.)", "lspi": "LSPI, RBF features",
                                 "nfq": "NFQ, 5-5 perceptron, Rprop (Riedmiller)"}
 

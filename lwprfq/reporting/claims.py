@@ -22,6 +22,7 @@ from .relevance import pooled, relevance_rows
 from .sensitivity import best_d, convergence_rows, table1_by_d
 from .stats import fisher_p, interval_text, mean_interval, median_interval, number_text, proportion_interval
 
+#: the verdicts a claim can get, strongest first
 VERDICTS = ("holds", "holds in part", "does not hold", "not comparable")
 ALPHA = 0.05  #: the level of every test behind a verdict
 NB = {1: "notebooks/01_table1_inverted_pendulum.ipynb", 2: "notebooks/02_mountain_car_figures.ipynb",

@@ -106,7 +106,7 @@ PROBLEM_NAMES = {"pendulum": "InvertedPendulum-v5", "double_pendulum": "Inverted
 def plot_growing(records, ax, problem: str, n_noise: int = 0, n_points: int = 60):
     """Balancing time against transitions gathered, per method: the mean over runs and its t interval.
 
-    Each method has its colour of :data:`~lwprfq.reporting.METHOD_NAMES`' order, the same in every panel.
+    Each method has its colour of :data:`~lwprfq.reporting.baselines.METHOD_NAMES`' order, the same in every panel.
     """
     sel = [r for r in records if r["setting"]["problem"] == problem and r["setting"]["n_noise"] == n_noise]
     top = max(r["result"]["n_transitions"] for r in sel)

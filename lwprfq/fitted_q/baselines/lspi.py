@@ -191,7 +191,7 @@ class LSPI(QLearner):
         self.tol = tol
 
     def fit(self, transitions, callback=None) -> "LSPI":
-        """Run LSPI; ``callback(iteration, lspi)`` as for :meth:`FittedQ.fit`."""
+        """Run LSPI; ``callback(iteration, lspi)`` as for :meth:`FittedQ.fit <lwprfq.FittedQ.fit>`."""
         T = self._check(transitions)
         if T.state_dim != self.features.state_dim:
             raise ValueError(f"features are for {self.features.state_dim}-D states, transitions have {T.state_dim}")
