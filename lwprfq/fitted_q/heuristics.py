@@ -87,12 +87,16 @@ def local_init_D(T: Transitions, mean, scale, factor: float = 1.5, w_gen: float 
 
     Examples
     --------
+    A metric for every training state, each from the steps around it (here
+    the pendulum's random episodes):
+
     >>> import numpy as np
-    >>> from lwprfq import MountainCar, random_trajectories
+    >>> from lwprfq import InvertedPendulum, Transitions, random_trajectories
     >>> from lwprfq.fitted_q.heuristics import local_init_D
-    >>> data = random_trajectories(MountainCar(), 10, 100, rng=np.random.default_rng(0))
-    >>> local_init_D(data, *data.standardisation()).shape == (len(data), 2)    # a metric for every training state
-    True
+    >>> data: Transitions = random_trajectories(InvertedPendulum(), 20, 3000, rng=np.random.default_rng(0))
+    >>> rows = local_init_D(data, *data.standardisation(), k=5)
+    >>> rows.shape == (len(data), 2), bool(rows.min() > 0)
+    (True, True)
     """
     from scipy.spatial import cKDTree
 
