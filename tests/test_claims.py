@@ -64,3 +64,18 @@ def test_figures_write_the_ledger(tmp_path):
     written = figures.write_all(tmp_path / "results", tmp_path / "out")
     assert tmp_path / "out" / "claims.md" in written
     assert "| verdict |" in (tmp_path / "out" / "claims.md").read_text()
+
+
+def growing_records(solved):
+    """Five growing-batch runs per LWPR method on the pendulum with 4 noise inputs; ``solved[method]`` succeed."""
+    return [{"setting": {"method": m, "problem": "pendulum", "n_noise": 4},
+             "result": {"first_success": 1000 * (i + 1) if i < n else None}}
+            for m, n in solved.items() for i in range(5)]
+
+
+def test_the_growing_test_judges_the_method_that_solved_most_runs():
+    passes, ours, cond = claims.growing_check(growing_records({"online": 3, "constant_D": 1}))
+    assert passes and ours.startswith("pendulum + 4 noise, online: 3/5 runs [") and "median 2000" in ours
+    assert "solved in 3 of 5 runs: more than half" in cond
+    assert not claims.growing_check(growing_records({"online": 2, "constant_D": 0}))[0]  # half is not most
+    assert claims.growing_check([]) is None

@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from lwprfq.reporting.control import epsilon_rows, growing_curves, growing_rows, nfq_choice_rows, nfq_rows
+from lwprfq.reporting.control import (
+    epsilon_rows,
+    growing_curves,
+    growing_rows,
+    nfq_choice_rows,
+    nfq_rows,
+    paired_rows,
+)
 
 
 def _nfq(size, successes, runs):
@@ -63,3 +70,14 @@ def test_epsilon_rows_take_the_grids_runs_for_its_own_epsilon():
     choices = [dict(_run("constant_D", [(100, 5, 0.0)]), setting={**grid[0]["setting"], "epsilon": 0.3})]
     rows = epsilon_rows(choices, grid, 0.1)
     assert [(r["epsilon"], r["solved"]) for r in rows] == [(0.1, "1/1"), (0.3, "0/1")]
+
+
+def test_paired_rows_put_each_choice_beside_the_grids_run_of_the_same_method_and_problem():
+    grid = [_run("online", [(100, 1000, 1.0)]), _run("online", [(100, 30, 0.0)], k=4),
+            _run("constant_D", [(100, 5, 0.0)], k=4)]  # no heuristic run of constant_D at k = 4: left out
+    heuristic = [dict(r, setting={**r["setting"], "d": "heuristic"})
+                 for r in (_run("online", [(100, 7, 0.0)]), _run("online", [(100, 1000, 1.0)], k=4))]
+    rows = paired_rows(heuristic, grid, "d", 1.0)
+    assert [(r["n_noise"], r["method"], r["d"], r["solved"]) for r in rows] == [
+        (0, "online", 1.0, "1/1"), (0, "online", "heuristic", "0/1"),
+        (4, "online", 1.0, "0/1"), (4, "online", "heuristic", "1/1")]

@@ -31,7 +31,8 @@ EXPERIMENTS = {
 GYMNASIUM_EXPERIMENTS = {"acrobot": beyond.acrobot, "mountain_car_versions": beyond.mountain_car_versions}
 #: experiments that need MuJoCo (the ``mujoco`` extra)
 MUJOCO_EXPERIMENTS = {"robots": robots.robots, "robots_d": robots.robots_d, "robots_heuristic": robots.robots_heuristic,
-                      "growing": control.growing, "growing_choices": control.growing_choices}
+                      "growing": control.growing, "growing_choices": control.growing_choices,
+                      "growing_heuristic": control.growing_heuristic}
 if find_spec("gymnasium") is not None:
     EXPERIMENTS |= GYMNASIUM_EXPERIMENTS
     if find_spec("mujoco") is not None:

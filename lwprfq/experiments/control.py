@@ -123,13 +123,15 @@ def table1_nfq(sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS):
 GROWING_METHODS = ("constant_D", "learning_D", "online", "trees", "lspi", "nfq")
 #: [choice] the problems: the robots of notebook 07 (with k noise inputs) and Table I's pendulum
 GROWING_PROBLEMS = (("pendulum", 0), ("pendulum", 2), ("pendulum", 4), ("double_pendulum", 0), ("table1", 0))
-#: the committed grid, (problem, n_noise) -> methods: every method but the trees on the noiseless pendulum, the
-#: two best LWPR variants with 4 noise inputs, and Table I's pendulum.  The trees (minutes per round: a forest
-#: per iteration on all the data), the other noise counts and the double pendulum are the full grid's
-#: (GROWING_FULL), not computed yet.
+#: the committed grid, (problem, n_noise) -> methods: every method but the trees on the noiseless pendulum and on
+#: Table I's; with 2 and 4 noise inputs every method but the trees and those that failed without noise (learnt D
+#: and NFQ: none solved more than one run of five).  The trees (minutes per round: a forest per iteration on all
+#: the data), the rest of the noise runs and the double pendulum (a budget of 50k transitions with 9 inputs) are
+#: the full grid's (GROWING_FULL), not computed yet.
 GROWING_GRID = {("pendulum", 0): ("constant_D", "learning_D", "online", "lspi", "nfq"),
-                ("pendulum", 4): ("constant_D", "online"),
-                ("table1", 0): ("constant_D", "online", "nfq")}
+                ("pendulum", 2): ("constant_D", "online", "lspi"),
+                ("pendulum", 4): ("constant_D", "online", "lspi"),
+                ("table1", 0): ("constant_D", "learning_D", "online", "lspi", "nfq")}
 GROWING_FULL = {problem: GROWING_METHODS for problem in GROWING_PROBLEMS}
 #: [choice] transitions after which a run stops: SAC's 10k steps on the pendulum beside (Minari's description), and
 #: the target of notebook 08 (every evaluation episode balanced within 10k transitions)
@@ -156,8 +158,10 @@ def growing_env(problem: str, n_noise: int):
     return "lwprfq/InvertedPendulum-v0" if problem == "table1" else robots.robot_env(problem, n_noise)
 
 
-def growing_learner(method: str, problem: str, data, rng: np.random.Generator, gamma: float | None = None):
-    """One of :data:`GROWING_METHODS` for a round's data, with its problem's settings (and ``gamma`` if given)."""
+def growing_learner(method: str, problem: str, data, rng: np.random.Generator, gamma: float | None = None,
+                    d=None, factor: float = 1.5):
+    """One of :data:`GROWING_METHODS` for a round's data, with its problem's settings (``gamma`` and, for LWPR,
+    the field size ``d`` where given: ``"heuristic"`` sizes the fields from the round's data with ``factor``)."""
     from .baselines import make_baseline
 
     gamma = gamma if gamma is not None else (robots.GAMMA if problem != "table1" else paper.GAMMA)
@@ -165,9 +169,9 @@ def growing_learner(method: str, problem: str, data, rng: np.random.Generator, g
         y_range = NFQ_Y_RANGE if problem == "table1" else None  # the robots' rewards: each fit's range
         return make_nfq(rng, NFQ_ITERATIONS, y_range, gamma)
     if method in paper.TABLE1_VARIANTS:
-        d = paper.TABLE1_D if problem == "table1" else robots.ROBOT_D
+        d = d if d is not None else paper.TABLE1_D if problem == "table1" else robots.ROBOT_D
         penalty = paper.TABLE1_PENALTY if problem == "table1" else robots.PENALTY
-        return paper.make_learner(method, d, penalty, GROWING_ITERATIONS, gamma)
+        return paper.make_learner(method, d, penalty, GROWING_ITERATIONS, gamma, factor)
     if problem != "table1":
         return robots.make_robot_learner(method, data, rng)
     from ..fitted_q.baselines import pendulum_features
@@ -179,7 +183,8 @@ def run_growing(setting: dict, rng: np.random.Generator) -> dict:
     """One growing-batch run: the per-round transitions, balancing time and success (and LWPR's fields).
 
     ``epsilon``, ``per_round`` and ``gamma`` in the setting override the
-    protocol's (the measurement of :func:`growing_choices`).
+    protocol's (the measurement of :func:`growing_choices`); ``d`` and
+    ``factor`` size LWPR's fields (:func:`growing_heuristic`).
     """
     from ..fitted_q.growing import growing_batch
 
@@ -191,7 +196,8 @@ def run_growing(setting: dict, rng: np.random.Generator) -> dict:
         return {"n_rfs": paper.n_rfs(learner), "uncovered": robots.uncovered_share(learner, visited)}
 
     run = growing_batch(growing_env(problem, setting["n_noise"]),
-                        lambda data: growing_learner(method, problem, data, rng, setting.get("gamma")),
+                        lambda data: growing_learner(method, problem, data, rng, setting.get("gamma"),
+                                                     setting.get("d"), setting.get("factor", 1.5)),
                         initial_episodes=GROWING_INITIAL,
                         episodes_per_round=setting.get("per_round", GROWING_PER_ROUND),
                         max_transitions=GROWING_BUDGET[problem], epsilon=setting.get("epsilon", GROWING_EPSILON),
@@ -207,6 +213,25 @@ def growing(grid=None, n_runs=GROWING_RUNS):
     # the quick tier takes one record per method (its cheapest, on either problem), not per problem too: a
     # run on the robot costs minutes
     return [Group("growing", run_growing, settings, n_runs, protocol=growing_protocol(), kinds=("method",))]
+
+
+#: [choice] section VI's heuristic in the growing batch: the variants that solved the robot with ROBOT_D, its
+#: fields sized afresh from each round's data by the paper's "slightly larger" (factor 1.5, notebook 04's best on
+#: the pendulum, within a factor of two of the swept best on the robots in notebook 07)
+GROWING_HEURISTIC = {("pendulum", 0): ("constant_D", "online"), ("pendulum", 4): ("online",)}
+GROWING_HEURISTIC_FACTOR = 1.5
+
+
+@experiment
+def growing_heuristic(grid=None, n_runs=GROWING_RUNS):
+    """The growing batch with D from section VI's heuristic instead of the swept ``ROBOT_D`` (beside its runs)."""
+    grid = GROWING_HEURISTIC if grid is None else grid
+    settings = tuple({"method": m, "problem": p, "n_noise": k, "d": "heuristic", "factor": GROWING_HEURISTIC_FACTOR}
+                     for (p, k), methods in grid.items() for m in methods)
+    # the seeds of the grid's runs of the same method and problem: the same random episodes start both
+    same_as_grid = lambda s: ("growing", {k: s[k] for k in ("method", "problem", "n_noise")})  # noqa: E731
+    # one code path more than the grid's (the heuristic's d): the quick tier takes one record, its cheapest
+    return [Group("growing_heuristic", run_growing, settings, n_runs, same_as_grid, growing_protocol(), kinds=())]
 
 
 @experiment

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats as sps
 
+from ..experiments.control import GROWING_BUDGET
 from ..experiments.paper import TABLE1_MAX_STEPS
 from ..experiments.records import load_records
 from ..experiments.robots import LWPR_METHODS, ROBOT_INPUTS
@@ -280,15 +281,18 @@ def _not_below(ours, theirs) -> tuple[bool, float]:
     return bool(p >= ALPHA), p
 
 
-def robots_claim(records) -> dict:
-    """'Promising on more complex problems with redundant dimensions', on MuJoCo's pendulums (notebook 07).
+def robots_claim(records, growing=()) -> dict:
+    """'Promising on more complex problems with redundant dimensions', on MuJoCo's pendulums (notebooks 07, 08).
 
     The LWPR variant that balances longest on the pendulum with the most noise inputs, at the largest data
     size, is held to four tests: (1) its fields' PLS directions favour the robot's own inputs (the t interval
     over runs of their share lies above the share of inputs treated alike); (2) the noise costs it no
     significant balancing time against the noiseless pendulum; (3) it balances no shorter than the trees there;
     (4) on the double pendulum the best LWPR variant balances no shorter than the trees.  (2) to (4) are
-    one-sided Mann-Whitney U tests at ALPHA over runs.  Holds if all four pass, does not hold if none does.
+    one-sided Mann-Whitney U tests at ALPHA over runs.  With the growing batch's records (notebook 08) a fifth
+    test asks what random episodes cannot: (5) gathering its own data, the LWPR variant that solves the pendulum
+    with the most noise inputs in most runs balances every evaluation episode within the budget in more than
+    half of its runs (notebook 08's target).  Holds if every test passes, does not hold if none does.
     """
     def times(robot, k, method, size):
         return [r["result"]["mean_length"] for r in records if r["setting"]["robot"] == robot
@@ -313,6 +317,9 @@ def robots_claim(records) -> dict:
     d_ours, d_trees = times("double_pendulum", 0, d_best, d_size), times("double_pendulum", 0, "trees", d_size)
     d_beside, p_double = _not_below(d_ours, d_trees)
     checks = [share_ci[0] > uniform, robust, beside, d_beside]
+    grown = growing_check(growing)
+    if grown is not None:
+        checks.append(grown[0])
     ours_text = (f"pendulum + {k} noise, {size} episodes, {best}: {number_text(np.mean(ours))} "
                  f"{interval_text(*mean_interval(ours, bounds=(0, 1000)))} steps of 1000 (trees "
                  f"{number_text(np.mean(times('pendulum', k, 'trees', size)))}); double pendulum, {d_best}: "
@@ -322,9 +329,35 @@ def robots_claim(records) -> dict:
             f"{'above' if checks[0] else 'not above'}; (2) against no noise p = {number_text(p_noise, 2)}; "
             f"(3) against the trees p = {number_text(p_trees, 2)}; (4) double pendulum against the trees "
             f"p = {number_text(p_double, 2)} (one-sided Mann-Whitney U at {ALPHA}; a test passes when ours is not "
-            f"significantly shorter); {sum(checks)} of 4 pass")
+            f"significantly shorter)" + ("" if grown is None else f"; (5) {grown[2]}")
+            + f"; {sum(checks)} of {len(checks)} pass")
+    ours_text += "" if grown is None else f"; growing batch: {grown[1]}"
+    evidence = NB[7] if grown is None else f"{NB[7]}; {NB[8]}"
     return _row("promising on more complex problems with redundant dimensions (robots)", "VII", "not measured "
-                "(the conclusion's outlook)", ours_text, _by_count(sum(checks), len(checks)), cond, NB[7])
+                "(the conclusion's outlook)", ours_text, _by_count(sum(checks), len(checks)), cond, evidence)
+
+
+def growing_check(records):
+    """Test (5) of :func:`robots_claim`: ``(passes, ours text, condition text)``, or None without records."""
+    pend = [r for r in records if r["setting"]["problem"] == "pendulum" and r["setting"]["method"] in LWPR_METHODS]
+    if not pend:
+        return None
+    k = max(r["setting"]["n_noise"] for r in pend)
+
+    def solved(method):
+        runs = [r for r in pend if r["setting"]["n_noise"] == k and r["setting"]["method"] == method]
+        return [r["result"]["first_success"] for r in runs if r["result"]["first_success"] is not None], len(runs)
+
+    best = max(sorted({r["setting"]["method"] for r in pend if r["setting"]["n_noise"] == k}),
+               key=lambda m: len(solved(m)[0]) / solved(m)[1])
+    got, n = solved(best)
+    ci = proportion_interval(len(got), n)
+    median = f", median {number_text(float(np.median(got)))} transitions" if got else ""
+    ours = (f"pendulum + {k} noise, {best}: {len(got)}/{n} runs {interval_text(*ci)} balanced every evaluation "
+            f"episode within {GROWING_BUDGET['pendulum']:,} transitions{median}")
+    passes = 2 * len(got) > n
+    return passes, ours, (f"growing batch, {best} with {k} noise inputs solved in {len(got)} of {n} runs: "
+                          f"{'more' if passes else 'not more'} than half")
 
 
 def ledger(results_dir=None) -> list[dict]:
@@ -350,5 +383,5 @@ def ledger(results_dir=None) -> list[dict]:
     if all(heur) and mc_c:
         rows.append(heuristic_claim(heur[0], heur[1], mc_c))
     if load("robots"):
-        rows.append(robots_claim(load("robots")))
+        rows.append(robots_claim(load("robots"), load("growing")))
     return [r for r in rows if r is not None]  # a claim whose records are incomplete is left out

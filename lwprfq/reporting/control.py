@@ -86,16 +86,27 @@ def growing_rows(records) -> list[dict]:
     return rows
 
 
-def epsilon_rows(choices, grid, epsilon: float) -> list[dict]:
-    """The exploration's measurement: :func:`growing_rows` per share of random actions, the grid's ``epsilon``
-    taken from the grid's runs of the same setting."""
-    base = {(r["setting"]["method"], r["setting"]["problem"], r["setting"]["n_noise"]) for r in choices}
-    same = [r for r in grid if (r["setting"]["method"], r["setting"]["problem"], r["setting"]["n_noise"]) in base]
+def paired_rows(choices, grid, key: str, default) -> list[dict]:
+    """A protocol setting measured: :func:`growing_rows` per value of the setting ``key`` and per problem and
+    method of ``choices``, the value ``default`` taken from the grid's runs of the same method and problem
+    (the choices share their seeds, hence their first random episodes)."""
+    same = {(r["setting"]["method"], r["setting"]["problem"], r["setting"]["n_noise"]) for r in choices}
+    paired = [r for r in grid if (r["setting"]["method"], r["setting"]["problem"], r["setting"]["n_noise"]) in same]
     rows = []
-    for value, runs in sorted(group_by(choices + same, lambda r: r["setting"].get("epsilon", epsilon)).items()):
-        (row,) = growing_rows(runs)
-        rows.append({"epsilon": value, **{k: v for k, v in row.items() if k not in ("problem", "n_noise")}})
-    return rows
+    for value, runs in sorted(group_by(choices + paired, lambda r: r["setting"].get(key, default)).items(),
+                              key=lambda item: str(item[0])):
+        rows += [{key: value, **row} for row in growing_rows(runs)]
+    return sorted(rows, key=lambda r: (r["problem"], r["n_noise"], METHOD_ORDER.get(r["method"], 99), str(r[key])))
+
+
+#: methods in the order the tables give them
+METHOD_ORDER = {name: i for i, name in enumerate(METHOD_NAMES)}
+
+
+def epsilon_rows(choices, grid, epsilon: float) -> list[dict]:
+    """The exploration's measurement (:func:`paired_rows` of ``epsilon``), on the one problem it was run on."""
+    return [{k: v for k, v in row.items() if k not in ("problem", "n_noise")}
+            for row in paired_rows(choices, grid, "epsilon", epsilon)]
 
 
 #: the problems' names in the plots
@@ -129,6 +140,7 @@ def write_control(load, save_table, save_figure) -> None:
     import matplotlib.pyplot as plt
 
     from ..experiments.control import NFQ_PAPER
+    from ..experiments.robots import ROBOT_D
 
     if load("nfq_table1"):
         save_table("nfq_table1", nfq_rows(load("nfq_table1"), NFQ_PAPER))
@@ -138,6 +150,8 @@ def write_control(load, save_table, save_figure) -> None:
     if not grow:
         return
     save_table("growing", growing_rows(grow))
+    if load("growing_heuristic"):
+        save_table("growing_heuristic", paired_rows(load("growing_heuristic"), grow, "d", ROBOT_D))
     problems = sorted({(r["setting"]["problem"], r["setting"]["n_noise"]) for r in grow})
     fig, axes = plt.subplots(1, len(problems), figsize=(5.5 * len(problems), 4.2), squeeze=False)
     for ax, (problem, k) in zip(axes[0], problems):
