@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import html.parser
 import http.server
+import json
 import os
 import shutil
 import subprocess
@@ -72,6 +73,28 @@ def test_every_guide_page_is_linked_from_the_guide_and_the_start_page(site):
     for page in sorted((DOCS / "guide").glob("*.md")):
         if page.stem != "index":
             assert f'href="guide/{page.stem}.html"' in start and f'href="{page.stem}.html"' in guide, page.name
+
+
+def stray_outputs(notebook: Path) -> list[str]:
+    """The outputs of ``notebook`` a reader should not see: a cell's bare return value that is not a table (the
+    ``(0.0, 12.0)`` of ``ax.set_ylim``, a matplotlib object), and anything written to standard error."""
+    stray = []
+    for i, cell in enumerate(json.loads(notebook.read_text())["cells"]):
+        for out in cell.get("outputs", []):
+            if out["output_type"] == "execute_result" and "text/markdown" not in out["data"]:
+                stray.append(f"{notebook.name} cell {i}: {''.join(out['data'].get('text/plain', ''))[:60]}")
+            if out["output_type"] == "stream" and out["name"] == "stderr":
+                stray.append(f"{notebook.name} cell {i}: stderr {''.join(out['text'])[:60]}")
+    return stray
+
+
+def test_the_notebooks_show_no_stray_outputs(tmp_path):
+    assert [s for nb in sorted((CHECKOUT / "notebooks").glob("*.ipynb")) for s in stray_outputs(nb)] == []
+    bad = tmp_path / "bad.ipynb"  # the check sees what it should
+    bad.write_text(json.dumps({"cells": [{"cell_type": "code", "outputs": [
+        {"output_type": "execute_result", "data": {"text/plain": "(0.0, 12.0)"}},
+        {"output_type": "stream", "name": "stderr", "text": "UserWarning"}]}]}))
+    assert len(stray_outputs(bad)) == 2
 
 
 class Links(html.parser.HTMLParser):
