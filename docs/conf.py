@@ -133,23 +133,37 @@ def resolve_alias(app, env, node, contnode):
     return None
 
 
-NOTEBOOK = re.compile(r"notebooks/(\d\d_\w+)\.ipynb")
+#: a notebook named in the README's or the ledger's text, in code or not
+NOTEBOOK = re.compile(r"`?notebooks/(\d\d_\w+)\.ipynb`?")
 
 
-def linked_ledger(app) -> None:
-    """The claims ledger of ``paper_figures/claims.md``, each notebook it names a link to that notebook's page.
+def with_notebook_links(text: str) -> str:
+    """``text`` with every notebook it names a link to that notebook's page (beside ``replication/``'s pages)."""
+    return NOTEBOOK.sub(lambda m: f"[{m.group(1)}]({m.group(1)}.ipynb)", text)
 
-    Written to ``docs/_generated/`` (not a source; ``replication/ledger.md`` includes it) at every build, so
-    the page is the committed ledger, whatever ``python -m lwprfq figures`` last wrote.
+
+def write_if_changed(path: Path, text: str) -> None:
+    """Write ``text`` unless ``path`` holds it already: an unchanged file keeps the incremental build's cache."""
+    path.parent.mkdir(exist_ok=True)
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+
+
+def linked_reports(app) -> None:
+    """The claims ledger (``paper_figures/claims.md``) and the README's results, each notebook they name a link.
+
+    Written to ``docs/_generated/`` (not sources: ``replication/ledger.md`` and ``results.md`` include them)
+    at every build, so that the pages are the committed reports, whatever ``python -m lwprfq figures`` last
+    wrote.  The results' figures are paths from the checkout's root, made relative to that folder.
     """
-    text = (ROOT / "paper_figures" / "claims.md").read_text()
-    out = Path(app.srcdir) / "_generated" / "claims.md"
-    out.parent.mkdir(exist_ok=True)
-    linked = NOTEBOOK.sub(lambda m: f"[{m.group(1)}]({m.group(1)}.ipynb)", text)
-    if not out.exists() or out.read_text() != linked:  # an unchanged file keeps the incremental build's cache
-        out.write_text(linked)
+    out = Path(app.srcdir) / "_generated"
+    write_if_changed(out / "claims.md", with_notebook_links((ROOT / "paper_figures" / "claims.md").read_text()))
+    readme = (ROOT / "README.md").read_text()
+    results = readme.split("<!-- results:start -->", 1)[1].split("<!-- results:end -->", 1)[0]
+    results = with_notebook_links(results).replace("](paper_figures/", "](../../paper_figures/")
+    write_if_changed(out / "results.md", results)
 
 
 def setup(app):
-    app.connect("builder-inited", linked_ledger)
+    app.connect("builder-inited", linked_reports)
     app.connect("missing-reference", resolve_alias)

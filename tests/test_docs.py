@@ -29,8 +29,10 @@ import pytest
 
 CHECKOUT = Path(__file__).resolve().parents[1]
 DOCS = CHECKOUT / "docs"
-#: the pages the browser opens: the start page, a notebook with figures, the ledger, the API page of LWPR
-PAGES = ("index.html", "replication/02_mountain_car_figures.html", "replication/ledger.html", "api/lwpr.html")
+#: the pages the browser opens: the start page, a notebook with figures, the ledger, the API page of LWPR, and
+#: the results with every committed figure
+PAGES = ("index.html", "replication/02_mountain_car_figures.html", "replication/ledger.html", "api/lwpr.html",
+         "replication/results.html")
 #: Chromium as root in a closed network: no sandbox, no GPU, none of its calls home (refused here, slowly)
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync"]
@@ -190,6 +192,11 @@ def test_the_pages_render_in_headless_chromium(site, served):
             problems += [f"{page_path}: image did not load {i['src']}" for i in images if not i["ok"]]
             if page_path.startswith("replication/02"):
                 problems += [f"{page_path}: only {len(images)} images"] * (len(images) < 4)  # figures 1 to 4
+            if page_path == "replication/results.html":  # every figure the README's results show
+                wanted = {p.name for p in (CHECKOUT / "paper_figures").glob("*.png")}
+                shown = {i["src"].rsplit("/", 1)[-1] for i in images}
+                problems += [f"{page_path}: {name} not shown" for name in sorted(wanted - shown)
+                             if f"paper_figures/{name}" in (CHECKOUT / "README.md").read_text()]
             page.close()
         chrome.close()
     assert not problems, problems
