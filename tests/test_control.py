@@ -81,3 +81,16 @@ def test_paired_rows_put_each_choice_beside_the_grids_run_of_the_same_method_and
     assert [(r["n_noise"], r["method"], r["d"], r["solved"]) for r in rows] == [
         (0, "online", 1.0, "1/1"), (0, "online", "heuristic", "0/1"),
         (4, "online", 1.0, "0/1"), (4, "online", "heuristic", "1/1")]
+
+
+def test_each_measured_choice_starts_from_the_random_episodes_of_the_grids_run_of_its_method():
+    pytest.importorskip("mujoco")
+    from lwprfq.experiments import experiment_groups
+
+    grid = {(t.setting, t.run): t.seed().spawn_key for g in experiment_groups("growing") for t in g.tasks()}
+    (group,) = experiment_groups("growing_choices")
+    measured = {k for t in group.tasks() for k in dict(t.setting)} - {"method", "problem", "n_noise"}
+    assert measured == {"epsilon", "per_round", "gamma"}
+    for t in group.tasks():
+        own = tuple((k, v) for k, v in t.setting if k in ("method", "n_noise", "problem"))
+        assert t.seed().spawn_key == grid[(own, t.run)], t

@@ -222,22 +222,31 @@ GROWING_HEURISTIC = {("pendulum", 0): ("constant_D", "online"), ("pendulum", 4):
 GROWING_HEURISTIC_FACTOR = 1.5
 
 
+def same_as_grid(setting: dict) -> tuple:
+    """The seeds of the grid's runs of the same method and problem: the same random episodes start both."""
+    return "growing", {k: setting[k] for k in ("method", "problem", "n_noise")}
+
+
 @experiment
 def growing_heuristic(grid=None, n_runs=GROWING_RUNS):
     """The growing batch with D from section VI's heuristic instead of the swept ``ROBOT_D`` (beside its runs)."""
     grid = GROWING_HEURISTIC if grid is None else grid
     settings = tuple({"method": m, "problem": p, "n_noise": k, "d": "heuristic", "factor": GROWING_HEURISTIC_FACTOR}
                      for (p, k), methods in grid.items() for m in methods)
-    # the seeds of the grid's runs of the same method and problem: the same random episodes start both
-    same_as_grid = lambda s: ("growing", {k: s[k] for k in ("method", "problem", "n_noise")})  # noqa: E731
     # one code path more than the grid's (the heuristic's d): the quick tier takes one record, its cheapest
     return [Group("growing_heuristic", run_growing, settings, n_runs, same_as_grid, growing_protocol(), kinds=())]
 
 
+#: the growing batch's [choice]s measured on the noiseless pendulum, beside the grid's runs of the same method:
+#: (the setting, the values tried, the method): the exploration with constant D (the variant that loses its
+#: policies), the episodes per round and gamma with the online variant (the one that controls the robot)
+GROWING_CHOICES = (("epsilon", (0.0, 0.3), "constant_D"), ("per_round", (5, 20), "online"),
+                   ("gamma", (0.9, 0.98), "online"))
+
+
 @experiment
 def growing_choices(n_runs=GROWING_RUNS):
-    """The growing batch's exploration, measured with constant D on the pendulum (beside GROWING_EPSILON's runs)."""
-    base = {"method": "constant_D", "problem": "pendulum", "n_noise": 0}
-    settings = tuple({**base, "epsilon": e} for e in (0.0, 0.3))
-    return [Group("growing_choices", run_growing, settings, n_runs, lambda s: ("growing", base),
-                  protocol=growing_protocol())]
+    """The growing batch's [choice]s measured (:data:`GROWING_CHOICES`), each beside the grid's runs."""
+    settings = tuple({"method": method, "problem": "pendulum", "n_noise": 0, key: value}
+                     for key, values, method in GROWING_CHOICES for value in values)
+    return [Group("growing_choices", run_growing, settings, n_runs, same_as_grid, growing_protocol())]

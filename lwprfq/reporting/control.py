@@ -90,13 +90,19 @@ def paired_rows(choices, grid, key: str, default) -> list[dict]:
     """A protocol setting measured: :func:`growing_rows` per value of the setting ``key`` and per problem and
     method of ``choices``, the value ``default`` taken from the grid's runs of the same method and problem
     (the choices share their seeds, hence their first random episodes)."""
+    choices = [r for r in choices if key in r["setting"]]  # the measurements of this setting only
     same = {(r["setting"]["method"], r["setting"]["problem"], r["setting"]["n_noise"]) for r in choices}
     paired = [r for r in grid if (r["setting"]["method"], r["setting"]["problem"], r["setting"]["n_noise"]) in same]
     rows = []
-    for value, runs in sorted(group_by(choices + paired, lambda r: r["setting"].get(key, default)).items(),
-                              key=lambda item: str(item[0])):
+    for value, runs in group_by(choices + paired, lambda r: r["setting"].get(key, default)).items():
         rows += [{key: value, **row} for row in growing_rows(runs)]
-    return sorted(rows, key=lambda r: (r["problem"], r["n_noise"], METHOD_ORDER.get(r["method"], 99), str(r[key])))
+    return sorted(rows, key=lambda r: (r["problem"], r["n_noise"], METHOD_ORDER.get(r["method"], 99),
+                                       *_value_order(r[key])))
+
+
+def _value_order(value) -> tuple:
+    """Numbers in their order, then words (``"heuristic"`` after every d)."""
+    return (1, 0.0, value) if isinstance(value, str) else (0, float(value), "")
 
 
 #: methods in the order the tables give them
