@@ -19,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the checkout's lwprfq, whether or not it is installed
 
 from lwprfq import __version__  # noqa: E402
+from lwprfq.reporting.files import README_END, README_START  # noqa: E402
 
 project = "lwprfq"
 author = "the lwprfq developers"
@@ -159,7 +160,7 @@ def linked_reports(app) -> None:
     out = Path(app.srcdir) / "_generated"
     write_if_changed(out / "claims.md", with_notebook_links((ROOT / "paper_figures" / "claims.md").read_text()))
     readme = (ROOT / "README.md").read_text()
-    results = readme.split("<!-- results:start -->", 1)[1].split("<!-- results:end -->", 1)[0]
+    results = readme.split(README_START, 1)[1].split(README_END, 1)[0]
     results = with_notebook_links(results).replace("](paper_figures/", "](../../paper_figures/")
     write_if_changed(out / "results.md", results)
 

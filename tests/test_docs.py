@@ -42,7 +42,8 @@ pytestmark = pytest.mark.xdist_group("docs")
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
-    """The site, built from the checkout into a scratch folder (the doctree cache too: the checkout is only read)."""
+    """The site, built from the checkout into a scratch folder (the doctree cache too); in the checkout the build
+    writes only the linked reports of ``docs/_generated/``, which git ignores."""
     out = tmp_path_factory.mktemp("docs")
     proc = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-n", "-q", "-b", "html",
                            "-d", str(out / "doctrees"), str(DOCS), str(out / "html")],

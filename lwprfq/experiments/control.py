@@ -136,6 +136,9 @@ GROWING_FULL = {problem: GROWING_METHODS for problem in GROWING_PROBLEMS}
 #: [choice] transitions after which a run stops: SAC's 10k steps on the pendulum beside (Minari's description), and
 #: the target of notebook 08 (every evaluation episode balanced within 10k transitions)
 GROWING_BUDGET = {"pendulum": 10_000, "double_pendulum": 50_000, "table1": 10_000}
+#: [ref] SAC on InvertedPendulum-v5: "around 100 steps" after 10k environment steps (the description of Minari's
+#: mujoco/invertedpendulum/medium dataset): (transitions, balancing time)
+SAC_PENDULUM = (10_000, 100)
 #: the episodes' length limit (the environments' time limits): a balancing time's upper bound
 GROWING_STEPS = {"pendulum": 1000, "double_pendulum": 1000, "table1": paper.TABLE1_MAX_STEPS}
 GROWING_INITIAL = 20  # [choice] random episodes before the first fit
@@ -195,9 +198,9 @@ def run_growing(setting: dict, rng: np.random.Generator) -> dict:
             return {}
         return {"n_rfs": paper.n_rfs(learner), "uncovered": robots.uncovered_share(learner, visited)}
 
+    overrides = {k: setting[k] for k in ("gamma", "d", "factor") if k in setting}
     run = growing_batch(growing_env(problem, setting["n_noise"]),
-                        lambda data: growing_learner(method, problem, data, rng, setting.get("gamma"),
-                                                     setting.get("d"), setting.get("factor", 1.5)),
+                        lambda data: growing_learner(method, problem, data, rng, **overrides),
                         initial_episodes=GROWING_INITIAL,
                         episodes_per_round=setting.get("per_round", GROWING_PER_ROUND),
                         max_transitions=GROWING_BUDGET[problem], epsilon=setting.get("epsilon", GROWING_EPSILON),

@@ -348,9 +348,9 @@ def growing_check(records):
         runs = [r for r in pend if r["setting"]["n_noise"] == k and r["setting"]["method"] == method]
         return [r["result"]["first_success"] for r in runs if r["result"]["first_success"] is not None], len(runs)
 
-    best = max(sorted({r["setting"]["method"] for r in pend if r["setting"]["n_noise"] == k}),
-               key=lambda m: len(solved(m)[0]) / solved(m)[1])
-    got, n = solved(best)
+    tally = {m: solved(m) for m in sorted({r["setting"]["method"] for r in pend if r["setting"]["n_noise"] == k})}
+    best = max(tally, key=lambda m: len(tally[m][0]) / tally[m][1])
+    got, n = tally[best]
     ci = proportion_interval(len(got), n)
     median = f", median {number_text(float(np.median(got)))} transitions" if got else ""
     ours = (f"pendulum + {k} noise, {best}: {len(got)}/{n} runs {interval_text(*ci)} balanced every evaluation "

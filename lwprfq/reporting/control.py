@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..experiments.control import GROWING_STEPS
+from ..experiments.control import GROWING_STEPS, SAC_PENDULUM
 from .baselines import METHOD_NAMES, by_method, seconds_per_run
 from .common import group_by, markdown, mean_columns, success_columns
 from .stats import fisher_p, interval_text, mean_interval, proportion_interval
+
+#: every method's place in the tables and its colour in the plots: METHOD_NAMES' order
+METHOD_ORDER = {name: i for i, name in enumerate(METHOD_NAMES)}
 
 
 def nfq_rows(records, paper: dict, paper_runs: int = 50) -> list[dict]:
@@ -96,17 +99,12 @@ def paired_rows(choices, grid, key: str, default) -> list[dict]:
     rows = []
     for value, runs in group_by(choices + paired, lambda r: r["setting"].get(key, default)).items():
         rows += [{key: value, **row} for row in growing_rows(runs)]
-    return sorted(rows, key=lambda r: (r["problem"], r["n_noise"], METHOD_ORDER.get(r["method"], 99),
-                                       *_value_order(r[key])))
+    return sorted(rows, key=lambda r: (r["problem"], r["n_noise"], METHOD_ORDER[r["method"]], *_value_order(r[key])))
 
 
 def _value_order(value) -> tuple:
     """Numbers in their order, then words (``"heuristic"`` after every d)."""
     return (1, 0.0, value) if isinstance(value, str) else (0, float(value), "")
-
-
-#: methods in the order the tables give them
-METHOD_ORDER = {name: i for i, name in enumerate(METHOD_NAMES)}
 
 
 def epsilon_rows(choices, grid, epsilon: float) -> list[dict]:
@@ -128,10 +126,9 @@ def plot_growing(records, ax, problem: str, n_noise: int = 0, n_points: int = 60
     sel = [r for r in records if r["setting"]["problem"] == problem and r["setting"]["n_noise"] == n_noise]
     top = max(r["result"]["n_transitions"] for r in sel)
     grid = np.linspace(0, top, n_points)
-    order = list(METHOD_NAMES)
     cap = GROWING_STEPS.get(problem, np.inf)
-    for (_, _, method), curve in sorted(growing_curves(sel, grid).items(), key=lambda kv: order.index(kv[0][2])):
-        colour = f"C{order.index(method)}"
+    for (_, _, method), curve in sorted(growing_curves(sel, grid).items(), key=lambda kv: METHOD_ORDER[kv[0][2]]):
+        colour = f"C{METHOD_ORDER[method]}"
         mean = np.array([np.nanmean(c) if np.isfinite(c).any() else np.nan for c in curve.T])
         ci = np.array([mean_interval(c, bounds=(0, cap)) for c in curve.T])
         ax.plot(grid, mean, color=colour, marker="", label=METHOD_NAMES[method])
@@ -141,10 +138,28 @@ def plot_growing(records, ax, problem: str, n_noise: int = 0, n_points: int = 60
     return ax
 
 
-def write_control(load, save_table, save_figure) -> None:
-    """Notebook 08's tables and its figure (balancing time against transitions gathered)."""
+def growing_figure(records):
+    """Every problem of ``records`` in a panel of :func:`plot_growing` (two a row), SAC's published figure on the
+    noiseless pendulum's."""
     import matplotlib.pyplot as plt
 
+    problems = sorted({(r["setting"]["problem"], r["setting"]["n_noise"]) for r in records})
+    rows = -(-len(problems) // 2)
+    fig, axes = plt.subplots(rows, 2, figsize=(13, 4.5 * rows), squeeze=False)
+    for ax, (problem, k) in zip(axes.flat, problems):
+        plot_growing(records, ax, problem, k)
+        if (problem, k) == ("pendulum", 0):
+            ax.plot(*SAC_PENDULUM, marker="*", markersize=12, color="black", linestyle="",
+                    label=f"SAC after {SAC_PENDULUM[0] // 1000}k steps")
+    for ax in axes.flat[len(problems):]:
+        ax.set_axis_off()
+    axes.flat[0].legend(fontsize=8, loc="center right")
+    fig.tight_layout()
+    return fig
+
+
+def write_control(load, save_table, save_figure) -> None:
+    """Notebook 08's tables and its figure (balancing time against transitions gathered)."""
     from ..experiments.control import NFQ_PAPER
     from ..experiments.robots import ROBOT_D
 
@@ -158,12 +173,7 @@ def write_control(load, save_table, save_figure) -> None:
     save_table("growing", growing_rows(grow))
     if load("growing_heuristic"):
         save_table("growing_heuristic", paired_rows(load("growing_heuristic"), grow, "d", ROBOT_D))
-    problems = sorted({(r["setting"]["problem"], r["setting"]["n_noise"]) for r in grow})
-    fig, axes = plt.subplots(1, len(problems), figsize=(5.5 * len(problems), 4.2), squeeze=False)
-    for ax, (problem, k) in zip(axes[0], problems):
-        plot_growing(grow, ax, problem, k)
-    axes[0][0].legend(fontsize=8)
-    save_figure(fig, "growing")
+    save_figure(growing_figure(grow), "growing")
 
 
 def readme_lines(load) -> list[str]:
