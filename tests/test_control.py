@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from lwprfq.experiments.control import solved_at
 from lwprfq.reporting.control import (
     epsilon_rows,
     growing_curves,
@@ -65,6 +66,14 @@ def test_growing_rows_read_the_first_success_and_the_last_round():
     assert rows["lspi"]["solved"] == "0/1" and rows["lspi"]["transitions_to_success_median"] is None
 
 
+def test_a_first_success_after_the_budget_is_not_counted_as_solved():
+    # a run stops after its first fit on the budget or more: a policy found there came too late
+    late, early = _run("trees", [(5000, 40, 0.0), (11408, 1000, 1.0)]), _run("trees", [(9000, 1000, 1.0)])
+    assert solved_at(late) is None and solved_at(early) == 9000
+    (row,) = growing_rows([late, early])
+    assert row["solved"] == "1/2" and row["transitions_to_success_median"] == 9000
+
+
 def test_epsilon_rows_take_the_grids_runs_for_its_own_epsilon():
     grid = [_run("constant_D", [(100, 1000, 1.0)]), _run("online", [(100, 5, 0.0)])]
     choices = [dict(_run("constant_D", [(100, 5, 0.0)]), setting={**grid[0]["setting"], "epsilon": 0.3})]
@@ -81,6 +90,16 @@ def test_paired_rows_put_each_choice_beside_the_grids_run_of_the_same_method_and
     assert [(r["n_noise"], r["method"], r["d"], r["solved"]) for r in rows] == [
         (0, "online", 1.0, "1/1"), (0, "online", "heuristic", "0/1"),
         (4, "online", 1.0, "0/1"), (4, "online", "heuristic", "1/1")]
+
+
+def test_paired_rows_measure_settings_together_a_row_per_combination():
+    grid = [_run("trees", [(100, 1000, 1.0)]), _run("online", [(100, 5, 0.0)])]
+    tried = [dict(_run("trees", [(100, length, 0.0)]), setting={**grid[0]["setting"], "refit": refit,
+                                                                 "iterations": n})
+             for refit, n, length in (("warm", 10, 7), ("scratch", 20, 8))]
+    rows = paired_rows(tried, grid, ("refit", "iterations"), ("scratch", 50))
+    assert [(r["refit"], r["iterations"], r["method"], r["solved"]) for r in rows] == [
+        ("scratch", 20, "trees", "0/1"), ("scratch", 50, "trees", "1/1"), ("warm", 10, "trees", "0/1")]
 
 
 def test_each_measured_choice_starts_from_the_random_episodes_of_the_grids_run_of_its_method():

@@ -42,6 +42,29 @@ def test_tabular_online_fitted_q_converges_too(chain):
     assert errors[0] > errors[1] > errors[2] and errors[2] < 0.2
 
 
+def test_q_init_continues_the_iterations_from_an_earlier_q(chain):
+    # with exact regressors, 3 iterations from the Q of 3 others are 6 iterations from Q_0 = 0
+    T = chain.all_transitions()
+    S = np.arange(chain.n_states - 1.0)[:, None]
+    three = FittedQ(Tabular(), gamma=0.9, max_iterations=3).fit(T)
+    more = FittedQ(Tabular(), gamma=0.9, max_iterations=3).fit(T, q_init=three.q_values)
+    six = FittedQ(Tabular(), gamma=0.9, max_iterations=6).fit(T)
+    np.testing.assert_allclose(more.q_values(S), six.q_values(S), rtol=0, atol=1e-12)
+    assert not np.allclose(more.q_values(S), three.q_values(S))
+
+
+def test_a_bad_q_init_is_refused_and_leaves_the_model_as_it_was(chain):
+    T = chain.all_transitions()
+    fq = FittedQ(Tabular(), max_iterations=2).fit(T)
+    before = fq.q_values(T.states)
+    bad = {"shape": lambda s: np.zeros((len(s), T.n_actions + 1)), "non-finite": lambda s: np.full(
+        (len(s), T.n_actions), np.nan), "function": np.zeros(3)}
+    for what, q_init in bad.items():
+        with pytest.raises((ValueError, TypeError), match=what):
+            fq.fit(T, q_init=q_init)
+        np.testing.assert_array_equal(fq.q_values(T.states), before)
+
+
 def test_terminal_transitions_never_bootstrap():
     # s=0 --a0--> s=1 (terminal, r=0); s=1 --a0--> s=2 (r=1).  Q(1) = 1, Q(0) must stay 0.
     T = Transitions([[0.0], [1.0]], [0, 0], [0.0, 1.0], [[1.0], [2.0]], [True, False], n_actions=1)

@@ -68,6 +68,36 @@ def test_growing_batch_is_reproducible_and_stops_at_its_budget():
         _run(0, episodes_per_round=0)
 
 
+def test_a_warm_refit_starts_each_round_from_the_previous_q():
+    fits = []  # (q_init, the learner it was given to), round by round
+
+    class Recording(FittedQ):
+        def fit(self, transitions, callback=None, q_init=None):
+            fits.append((q_init, self))
+            return super().fit(transitions, callback, q_init)
+
+    run = growing_batch("CartPole-v1", lambda data: Recording(LWPRRegressor(d=1.0), max_iterations=3),
+                        initial_episodes=4, episodes_per_round=3, max_rounds=3, eval_episodes=2, refit="warm", seed=0)
+    assert len(fits) == len(run.rounds) == 3 and fits[0][0] is None
+    for (q_init, _), (_, previous) in zip(fits[1:], fits[:-1]):
+        assert q_init == previous.q_values  # the bound method of the round before's learner
+    assert "from the previous Q" in run.data.metadata["policy"]
+    cold = growing_batch("CartPole-v1", lambda data: FittedQ(LWPRRegressor(d=1.0), max_iterations=3),
+                         initial_episodes=4, episodes_per_round=3, max_rounds=3, eval_episodes=2, seed=0)
+    lengths = [[r["lengths"] for r in g.rounds] for g in (run, cold)]
+    assert lengths[0][0] == lengths[1][0] and lengths[0][1:] != lengths[1][1:]  # the same until a warm start
+
+
+def test_a_warm_refit_needs_a_learner_that_takes_a_starting_q():
+    from lwprfq import OnlineFittedQ
+
+    with pytest.raises(TypeError, match="q_init"):
+        growing_batch("CartPole-v1", lambda data: OnlineFittedQ(LWPRRegressor(d=1.0), max_iterations=1),
+                      initial_episodes=2, max_rounds=1, eval_episodes=1, refit="warm", seed=0)
+    with pytest.raises(ValueError, match="refit"):
+        _run(0, refit="hot")
+
+
 def test_first_success_reads_the_rounds():
     run = GrowingBatch(data=None, learner=None, rounds=[
         {"n_transitions": 100, "success": 0.0}, {"n_transitions": 250, "success": 0.9},

@@ -145,8 +145,16 @@ GROWING_INITIAL = 20  # [choice] random episodes before the first fit
 GROWING_PER_ROUND = 10  # [choice] episodes gathered with the greedy policy per round
 GROWING_EPSILON = 0.1  # [choice] the share of random actions in the gathered episodes
 GROWING_MIN_GROWTH = 0.25  # [choice] a round adds at least a quarter of the data: at most ~20 fits to the budget
-GROWING_ITERATIONS = robots.ITERATIONS  # [choice] Fitted-Q iterations per round (50), refitted from scratch
+GROWING_ITERATIONS = robots.ITERATIONS  # [choice] Fitted-Q iterations per round (50)
+GROWING_REFIT = "scratch"  # [choice] each round's Fitted-Q starts from Q_0 = 0, not from the previous round's Q
 GROWING_RUNS = 5  # [choice]
+
+
+def solved_at(record: dict) -> int | None:
+    """The transitions of a growing-batch record's first policy that balanced every evaluation episode, or None if
+    it came after its problem's budget (a run stops after its first fit on the budget or more, which may succeed)."""
+    first = record["result"]["first_success"]
+    return first if first is not None and first <= GROWING_BUDGET[record["setting"]["problem"]] else None
 
 
 def growing_protocol() -> dict:
@@ -162,9 +170,10 @@ def growing_env(problem: str, n_noise: int):
 
 
 def growing_learner(method: str, problem: str, data, rng: np.random.Generator, gamma: float | None = None,
-                    d=None, factor: float = 1.5):
-    """One of :data:`GROWING_METHODS` for a round's data, with its problem's settings (``gamma`` and, for LWPR,
-    the field size ``d`` where given: ``"heuristic"`` sizes the fields from the round's data with ``factor``)."""
+                    d=None, factor: float = 1.5, iterations: int = GROWING_ITERATIONS):
+    """One of :data:`GROWING_METHODS` for a round's data, with its problem's settings (``gamma``, the Fitted-Q
+    ``iterations`` of LWPR and the trees, and for LWPR the field size ``d`` where given: ``"heuristic"`` sizes the
+    fields from the round's data with ``factor``)."""
     from .baselines import make_baseline
 
     gamma = gamma if gamma is not None else (robots.GAMMA if problem != "table1" else paper.GAMMA)
@@ -174,20 +183,21 @@ def growing_learner(method: str, problem: str, data, rng: np.random.Generator, g
     if method in paper.TABLE1_VARIANTS:
         d = d if d is not None else paper.TABLE1_D if problem == "table1" else robots.ROBOT_D
         penalty = paper.TABLE1_PENALTY if problem == "table1" else robots.PENALTY
-        return paper.make_learner(method, d, penalty, GROWING_ITERATIONS, gamma, factor)
+        return paper.make_learner(method, d, penalty, iterations, gamma, factor)
     if problem != "table1":
-        return robots.make_robot_learner(method, data, rng)
+        return robots.make_robot_learner(method, data, rng, iterations=iterations)
     from ..fitted_q.baselines import pendulum_features
 
-    return make_baseline(method, pendulum_features(), GROWING_ITERATIONS, rng)
+    return make_baseline(method, pendulum_features(), iterations, rng)
 
 
 def run_growing(setting: dict, rng: np.random.Generator) -> dict:
     """One growing-batch run: the per-round transitions, balancing time and success (and LWPR's fields).
 
-    ``epsilon``, ``per_round`` and ``gamma`` in the setting override the
-    protocol's (the measurement of :func:`growing_choices`); ``d`` and
-    ``factor`` size LWPR's fields (:func:`growing_heuristic`).
+    ``epsilon``, ``per_round``, ``gamma``, ``iterations`` and ``refit`` in
+    the setting override the protocol's (the measurements of
+    :func:`growing_choices`); ``d`` and ``factor`` size LWPR's fields
+    (:func:`growing_heuristic`).
     """
     from ..fitted_q.growing import growing_batch
 
@@ -198,13 +208,14 @@ def run_growing(setting: dict, rng: np.random.Generator) -> dict:
             return {}
         return {"n_rfs": paper.n_rfs(learner), "uncovered": robots.uncovered_share(learner, visited)}
 
-    overrides = {k: setting[k] for k in ("gamma", "d", "factor") if k in setting}
+    overrides = {k: setting[k] for k in ("gamma", "d", "factor", "iterations") if k in setting}
     run = growing_batch(growing_env(problem, setting["n_noise"]),
                         lambda data: growing_learner(method, problem, data, rng, **overrides),
                         initial_episodes=GROWING_INITIAL,
                         episodes_per_round=setting.get("per_round", GROWING_PER_ROUND),
                         max_transitions=GROWING_BUDGET[problem], epsilon=setting.get("epsilon", GROWING_EPSILON),
-                        min_growth=GROWING_MIN_GROWTH, success="survived", measure=measure, seed=rng)
+                        min_growth=GROWING_MIN_GROWTH, refit=setting.get("refit", GROWING_REFIT),
+                        success="survived", measure=measure, seed=rng)
     return {"rounds": run.rounds, "first_success": run.first_success(), "n_transitions": len(run.data)}
 
 
@@ -247,9 +258,14 @@ GROWING_CHOICES = (("epsilon", (0.0, 0.3), "constant_D"), ("per_round", (5, 20),
                    ("gamma", (0.9, 0.98), "online"))
 
 
+def choice_setting(key, value) -> dict:
+    """A measured choice's entries of a setting: ``{key: value}``, or one entry per key of a tuple ``key``."""
+    return dict(zip(key, value)) if isinstance(key, tuple) else {key: value}
+
+
 @experiment
 def growing_choices(n_runs=GROWING_RUNS):
     """The growing batch's [choice]s measured (:data:`GROWING_CHOICES`), each beside the grid's runs."""
-    settings = tuple({"method": method, "problem": "pendulum", "n_noise": 0, key: value}
+    settings = tuple({"method": method, "problem": "pendulum", "n_noise": 0, **choice_setting(key, value)}
                      for key, values, method in GROWING_CHOICES for value in values)
     return [Group("growing_choices", run_growing, settings, n_runs, same_as_grid, growing_protocol())]

@@ -96,15 +96,17 @@ def lspi_features(states: np.ndarray):
     return GaussianRBF.grid(axes, np.where(varies, (high - low) / (per_side - 1), 1.0))
 
 
-def make_robot_learner(method: str, data, rng: np.random.Generator, d=ROBOT_D, factor: float = 1.5):
-    """One of :data:`METHODS` with the protocol's settings, for the transitions ``data``."""
+def make_robot_learner(method: str, data, rng: np.random.Generator, d=ROBOT_D, factor: float = 1.5,
+                       iterations: int = ITERATIONS):
+    """One of :data:`METHODS` with the protocol's settings, for the transitions ``data`` (``iterations``: the
+    Fitted-Q iterations of LWPR and the trees; LSPI iterates to its own convergence)."""
     if method in LWPR_METHODS:  # the paper's three variants
-        return make_learner(method, d, PENALTY, ITERATIONS, GAMMA, factor)
+        return make_learner(method, d, PENALTY, iterations, GAMMA, factor)
     from ..fitted_q.baselines import LSPI, ExtraTrees, require_sklearn
 
     if method == "trees":
         require_sklearn()
-        return FittedQ(ExtraTrees(random_state=rng), gamma=GAMMA, max_iterations=ITERATIONS, action_input=True)
+        return FittedQ(ExtraTrees(random_state=rng), gamma=GAMMA, max_iterations=iterations, action_input=True)
     if method == "lspi":
         return LSPI(lspi_features(data.states), gamma=GAMMA)
     raise ValueError(f"unknown method {method!r}; choose from {METHODS}")

@@ -11,13 +11,17 @@ all of them.  :func:`growing_batch` runs that protocol for any learner with
 the trees, NFQ, LSPI) on any gymnasium environment with discrete actions,
 and reports after every round what the greedy policy does in fresh episodes.
 
-Each round's learner is built anew by ``build(data)`` and fitted from
-scratch on everything gathered so far; a factory that keeps state between
-the rounds (NFQ's ``warm_start``) carries its previous weights over.
+Each round's learner is built anew by ``build(data)`` and fitted on
+everything gathered so far: from scratch (Q_0 = 0, ``refit="scratch"``), or
+from the previous round's Q (``refit="warm"``: its first targets bootstrap
+from the last Q, for learners whose ``fit`` takes ``q_init``, as
+:class:`~lwprfq.fitted_q.iteration.FittedQ` does); a factory that keeps
+state between the rounds (NFQ's ``warm_start``) carries its weights over.
 """
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -27,6 +31,8 @@ from .rollouts import GymEvaluation, evaluate_policy, policy_transitions, random
 from .transitions import Transitions
 
 __all__ = ["GrowingBatch", "growing_batch"]
+
+REFITS = ("scratch", "warm")  #: the ways a round's fit may start (``refit`` of :func:`growing_batch`)
 
 
 @dataclass
@@ -57,7 +63,7 @@ class GrowingBatch:
 
 def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round: int = 10,
                   max_transitions: int = 10_000, max_rounds: int | None = None, epsilon: float = 0.1,
-                  min_growth: float = 0.0,
+                  min_growth: float = 0.0, refit: str = "scratch",
                   eval_episodes: int = 20, success: str | None = None, max_steps: int | None = None,
                   measure=None, seed=None) -> GrowingBatch:
     """Gather data with the learner's own greedy policy, round after round, and refit.
@@ -85,6 +91,10 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
         policy that falls at once a round adds a handful of transitions, and
         the fits, each on all the data, would multiply (0.25 bounds the
         rounds to about 4 ln(budget / initial transitions)).
+    refit : {"scratch", "warm"}, default="scratch"
+        Each round's fit starts from Q_0 = 0, or from the previous round's
+        Q (passed to the learner's ``fit`` as ``q_init``; a learner whose
+        ``fit`` takes no ``q_init`` raises TypeError).
     eval_episodes : int, default=20
         Fresh episodes of the greedy policy (no exploration) after each fit.
     success : {"terminated", "survived", None}
@@ -120,6 +130,8 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
         check_number(max_rounds, "max_rounds", low=1, integer=True)
     check_number(epsilon, "epsilon", low=0.0, high=1.0)
     check_number(min_growth, "min_growth", low=0.0)
+    if refit not in REFITS:
+        raise ValueError(f"refit must be one of {REFITS}, got {refit!r}")
     base = int(as_generator(seed).integers(2**63))
     data = random_transitions(env, initial_episodes, max_steps, seed=np.random.default_rng([base, 0, 0]))
     n_episodes = initial_episodes
@@ -132,7 +144,7 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
                                               max_steps=max_steps, seed=np.random.default_rng([base, r, 0, len(new)])))
             data = Transitions.concatenate([data, *new])
             n_episodes += episodes_per_round * len(new)
-        learner = build(data).fit(data)
+        learner = _fit(build(data), data, refit, learner)
         visited = []
 
         def policy(states, greedy=learner.greedy_action):
@@ -146,9 +158,20 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
         if len(data) >= max_transitions:
             break
     how = (f"growing batch: {initial_episodes} random episodes, then rounds of {episodes_per_round} of the greedy "
-           f"policy with epsilon={epsilon} (growing the data by {min_growth:.0%} at least)")
+           f"policy with epsilon={epsilon} (growing the data by {min_growth:.0%} at least), each fit from "
+           f"{'the previous Q' if refit == 'warm' else 'scratch'}")
     data = replace(data, metadata={**data.metadata, "policy": how, "n_trajectories": n_episodes})
     return GrowingBatch(data, learner, rounds)
+
+
+def _fit(learner, data: Transitions, refit: str, previous):
+    """``learner`` fitted on ``data``; with ``refit="warm"``, from the ``previous`` round's Q where there is one."""
+    if refit == "scratch":
+        return learner.fit(data)
+    if "q_init" not in inspect.signature(learner.fit).parameters:
+        raise TypeError(f"refit='warm' starts each fit from the previous Q: {type(learner).__name__}.fit takes no "
+                        f"q_init (FittedQ does; use refit='scratch' for the others)")
+    return learner.fit(data) if previous is None else learner.fit(data, q_init=previous.q_values)
 
 
 def _summary(ev: GymEvaluation) -> dict:

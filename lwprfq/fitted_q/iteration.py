@@ -305,14 +305,30 @@ class FittedQ(QLearner):
     (2, 3)
     """
 
-    def fit(self, transitions: Transitions, callback=None) -> "FittedQ":
+    def fit(self, transitions: Transitions, callback=None, q_init=None) -> "FittedQ":
         """Run Fitted-Q on ``transitions``.
 
         ``callback(iteration, fitted_q)`` runs after each iteration with the
         current Q; it may return True to stop, or a dict of measurements to
         record in ``history_`` (a true ``"stop"`` entry stops).
+
+        ``q_init(states) -> (n, n_actions)`` replaces Q_0 = 0: the first
+        targets bootstrap from it, so the iterations continue from an earlier
+        estimate (the previous round's Q in a growing batch, say) instead of
+        starting again from zero.  The regressors are fitted afresh all the same.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from lwprfq import FittedQ, InvertedPendulum, LWPRRegressor, random_trajectories
+        >>> data = random_trajectories(InvertedPendulum(), 30, 3000, rng=np.random.default_rng(0))
+        >>> first = FittedQ(LWPRRegressor(d=5.0), max_iterations=10).fit(data)
+        >>> more = FittedQ(LWPRRegressor(d=5.0), max_iterations=10).fit(data, q_init=first.q_values)
+        >>> bool(more.history_[0].delta < first.history_[0].delta)    # it starts near where the first stopped
+        True
         """
         T = self._check(transitions)
+        q_start = None if q_init is None else _initial_q(q_init, T)
         factory, init_D_rows = self._factory(T)
         if self.action_input and init_D_rows is not None:
             raise ValueError("init_D_rows sets per-action LWPR metrics; it cannot be combined with action_input=True")
@@ -328,6 +344,8 @@ class FittedQ(QLearner):
         rows = [np.flatnonzero(T.actions == a) for a in range(T.n_actions)]
         bootstrap = self.gamma * (~T.terminal)
         q = np.zeros((distinct.shape[0], T.n_actions))
+        if q_start is not None:
+            q[at_s], q[at_next] = q_start
         self.models_ = [None] * T.n_actions
         self._start_history(T)
         t_setup = time.perf_counter()
@@ -384,6 +402,22 @@ class FittedQ(QLearner):
             return models, q
 
         return fit_predict
+
+
+def _initial_q(q_init, T: Transitions) -> tuple[np.ndarray, np.ndarray]:
+    """``q_init`` on the states and the next states, checked: (n, n_actions) arrays of finite numbers."""
+    if not callable(q_init):
+        raise TypeError(f"q_init must be a function states -> Q values, got {type(q_init).__name__}")
+    values = []
+    for states, name in ((T.states, "states"), (T.next_states, "next states")):
+        q = np.asarray(q_init(states), dtype=np.float64)
+        if q.shape != (len(T), T.n_actions):
+            raise ValueError(f"q_init gave an array of shape {q.shape} on the {name}; expected {(len(T), T.n_actions)}"
+                             f" (one Q value per transition and action)")
+        if not np.isfinite(q).all():
+            raise ValueError(f"q_init gave non-finite Q values on the {name}")
+        values.append(q)
+    return values[0], values[1]
 
 
 #: how far Q may leave q_bounds, as a share of their width, before QRangeWarning says so: regression error alone

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats as sps
 
-from ..experiments.control import GROWING_BUDGET
+from ..experiments.control import GROWING_BUDGET, solved_at
 from ..experiments.paper import TABLE1_MAX_STEPS
 from ..experiments.records import load_records
 from ..experiments.robots import LWPR_METHODS, ROBOT_INPUTS
@@ -346,7 +346,7 @@ def growing_check(records):
 
     def solved(method):
         runs = [r for r in pend if r["setting"]["n_noise"] == k and r["setting"]["method"] == method]
-        return [r["result"]["first_success"] for r in runs if r["result"]["first_success"] is not None], len(runs)
+        return [f for f in map(solved_at, runs) if f is not None], len(runs)
 
     tally = {m: solved(m) for m in sorted({r["setting"]["method"] for r in pend if r["setting"]["n_noise"] == k})}
     best = max(tally, key=lambda m: len(tally[m][0]) / tally[m][1])

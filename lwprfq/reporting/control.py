@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..experiments.control import GROWING_STEPS, SAC_PENDULUM
+from ..experiments.control import GROWING_STEPS, SAC_PENDULUM, solved_at
 from .baselines import METHOD_NAMES, by_method, seconds_per_run
 from .common import group_by, markdown, mean_columns, success_columns
 from .stats import fisher_p, interval_text, mean_interval, proportion_interval
@@ -68,13 +68,13 @@ def growing_curves(records, grid) -> dict:
 
 
 def growing_rows(records) -> list[dict]:
-    """Per problem and method: transitions to the first policy that balances every evaluation episode,
-    the runs that got there, and the last round's balancing time and success."""
+    """Per problem and method: transitions to the first policy that balances every evaluation episode, the
+    runs that got there within the budget (:func:`~lwprfq.experiments.control.solved_at`), and the last round's
+    balancing time and success."""
     rows = []
     for (problem, n_noise), of_problem in group_by(records, ("problem", "n_noise")).items():
         for (method, _), runs in by_method(of_problem, "problem"):
-            first = [r["result"]["first_success"] for r in runs]
-            got = [f for f in first if f is not None]
+            got = [f for f in map(solved_at, runs) if f is not None]
             last = [r["result"]["rounds"][-1] for r in runs]
             best = [max(x["mean_length"] for x in r["result"]["rounds"]) for r in runs]
             cap = (0, GROWING_STEPS.get(problem, np.inf))
@@ -89,17 +89,21 @@ def growing_rows(records) -> list[dict]:
     return rows
 
 
-def paired_rows(choices, grid, key: str, default) -> list[dict]:
+def paired_rows(choices, grid, key, default) -> list[dict]:
     """A protocol setting measured: :func:`growing_rows` per value of the setting ``key`` and per problem and
     method of ``choices``, the value ``default`` taken from the grid's runs of the same method and problem
-    (the choices share their seeds, hence their first random episodes)."""
-    choices = [r for r in choices if key in r["setting"]]  # the measurements of this setting only
+    (the choices share their seeds, hence their first random episodes).  A tuple ``key`` (with a tuple
+    ``default``) measures settings together: a row per combination tried, a column per setting."""
+    keys, defaults = (key, default) if isinstance(key, tuple) else ((key,), (default,))
+    choices = [r for r in choices if any(k in r["setting"] for k in keys)]  # the measurements of these settings
     same = {(r["setting"]["method"], r["setting"]["problem"], r["setting"]["n_noise"]) for r in choices}
     paired = [r for r in grid if (r["setting"]["method"], r["setting"]["problem"], r["setting"]["n_noise"]) in same]
     rows = []
-    for value, runs in group_by(choices + paired, lambda r: r["setting"].get(key, default)).items():
-        rows += [{key: value, **row} for row in growing_rows(runs)]
-    return sorted(rows, key=lambda r: (r["problem"], r["n_noise"], METHOD_ORDER[r["method"]], *_value_order(r[key])))
+    for values, runs in group_by(choices + paired, lambda r: tuple(r["setting"].get(k, d)
+                                                                    for k, d in zip(keys, defaults))).items():
+        rows += [{**dict(zip(keys, values)), **row} for row in growing_rows(runs)]
+    return sorted(rows, key=lambda r: (r["problem"], r["n_noise"], METHOD_ORDER[r["method"]],
+                                       *(o for k in keys for o in _value_order(r[k]))))
 
 
 def _value_order(value) -> tuple:
