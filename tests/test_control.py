@@ -74,6 +74,13 @@ def test_a_first_success_after_the_budget_is_not_counted_as_solved():
     assert row["solved"] == "1/2" and row["transitions_to_success_median"] == 9000
 
 
+def test_growing_rows_come_in_the_problems_order_then_the_methods():
+    recs = [_run("online", [(100, 5, 0.0)], problem="table1"), _run("trees", [(100, 5, 0.0)], k=4),
+            _run("online", [(100, 5, 0.0)], k=4), _run("nfq", [(100, 5, 0.0)])]
+    assert [(r["problem"], r["n_noise"], r["method"]) for r in growing_rows(recs)] == [
+        ("pendulum", 0, "nfq"), ("pendulum", 4, "online"), ("pendulum", 4, "trees"), ("table1", 0, "online")]
+
+
 def test_epsilon_rows_take_the_grids_runs_for_its_own_epsilon():
     grid = [_run("constant_D", [(100, 1000, 1.0)]), _run("online", [(100, 5, 0.0)])]
     choices = [dict(_run("constant_D", [(100, 5, 0.0)]), setting={**grid[0]["setting"], "epsilon": 0.3})]
@@ -109,7 +116,7 @@ def test_each_measured_choice_starts_from_the_random_episodes_of_the_grids_run_o
     grid = {(t.setting, t.run): t.seed().spawn_key for g in experiment_groups("growing") for t in g.tasks()}
     (group,) = experiment_groups("growing_choices")
     measured = {k for t in group.tasks() for k in dict(t.setting)} - {"method", "problem", "n_noise"}
-    assert measured == {"epsilon", "per_round", "gamma"}
+    assert measured == {"epsilon", "per_round", "gamma", "refit", "iterations"}
     for t in group.tasks():
         own = tuple((k, v) for k, v in t.setting if k in ("method", "n_noise", "problem"))
         assert t.seed().spawn_key == grid[(own, t.run)], t

@@ -123,15 +123,12 @@ def table1_nfq(sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS):
 GROWING_METHODS = ("constant_D", "learning_D", "online", "trees", "lspi", "nfq")
 #: [choice] the problems: the robots of notebook 07 (with k noise inputs) and Table I's pendulum
 GROWING_PROBLEMS = (("pendulum", 0), ("pendulum", 2), ("pendulum", 4), ("double_pendulum", 0), ("table1", 0))
-#: the committed grid, (problem, n_noise) -> methods: every method but the trees on the noiseless pendulum and on
-#: Table I's; with 2 and 4 noise inputs every method but the trees and those that failed without noise (learnt D
-#: and NFQ: none solved more than one run of five).  The trees (minutes per round: a forest per iteration on all
-#: the data), the rest of the noise runs and the double pendulum (a budget of 50k transitions with 9 inputs) are
-#: the full grid's (GROWING_FULL), not computed yet.
-GROWING_GRID = {("pendulum", 0): ("constant_D", "learning_D", "online", "lspi", "nfq"),
-                ("pendulum", 2): ("constant_D", "online", "lspi"),
-                ("pendulum", 4): ("constant_D", "online", "lspi"),
-                ("table1", 0): ("constant_D", "learning_D", "online", "lspi", "nfq")}
+#: the committed grid, (problem, n_noise) -> methods: every method on the pendulum robot with 0, 2 and 4 noise inputs
+#: and on Table I's pendulum; on the double pendulum (a budget of 50k transitions with 9 inputs) the paper's three
+#: variants and LSPI.  Its trees and NFQ (the costliest there: a forest or a network retrained on all the data at
+#: every iteration, on five times the pendulum's data) are the full grid's (GROWING_FULL), not computed yet.
+GROWING_GRID = {**{problem: GROWING_METHODS for problem in GROWING_PROBLEMS if problem[0] != "double_pendulum"},
+                ("double_pendulum", 0): ("constant_D", "learning_D", "online", "lspi")}
 GROWING_FULL = {problem: GROWING_METHODS for problem in GROWING_PROBLEMS}
 #: [choice] transitions after which a run stops: SAC's 10k steps on the pendulum beside (Minari's description), and
 #: the target of notebook 08 (every evaluation episode balanced within 10k transitions)
@@ -145,8 +142,11 @@ GROWING_INITIAL = 20  # [choice] random episodes before the first fit
 GROWING_PER_ROUND = 10  # [choice] episodes gathered with the greedy policy per round
 GROWING_EPSILON = 0.1  # [choice] the share of random actions in the gathered episodes
 GROWING_MIN_GROWTH = 0.25  # [choice] a round adds at least a quarter of the data: at most ~20 fits to the budget
-GROWING_ITERATIONS = robots.ITERATIONS  # [choice] Fitted-Q iterations per round (50)
-GROWING_REFIT = "scratch"  # [choice] each round's Fitted-Q starts from Q_0 = 0, not from the previous round's Q
+#: [choice] Fitted-Q iterations per round, each fit from Q_0 = 0 (not from the previous round's Q): measured with
+#: constant D and the trees (GROWING_CHOICES, notebook 08: no gain for constant D; the trees solve more runs with 100
+#: iterations or a warm start, not significantly at five runs), kept for the committed grid
+GROWING_ITERATIONS = robots.ITERATIONS
+GROWING_REFIT = "scratch"
 GROWING_RUNS = 5  # [choice]
 
 
@@ -253,9 +253,13 @@ def growing_heuristic(grid=None, n_runs=GROWING_RUNS):
 
 #: the growing batch's [choice]s measured on the noiseless pendulum, beside the grid's runs of the same method:
 #: (the setting, the values tried, the method): the exploration with constant D (the variant that loses its
-#: policies), the episodes per round and gamma with the online variant (the one that controls the robot)
+#: policies), the episodes per round and gamma with the online variant (the one that controls the robot), and the
+#: iterations per round with each fit from scratch or from the previous Q, with the two batch Fitted-Q methods that
+#: solve the robot (constant D and the trees); a tuple of settings takes a tuple of values
 GROWING_CHOICES = (("epsilon", (0.0, 0.3), "constant_D"), ("per_round", (5, 20), "online"),
-                   ("gamma", (0.9, 0.98), "online"))
+                   ("gamma", (0.9, 0.98), "online"),
+                   *((("refit", "iterations"), (("scratch", 20), ("scratch", 100), ("warm", 10)), method)
+                     for method in ("constant_D", "trees")))
 
 
 def choice_setting(key, value) -> dict:

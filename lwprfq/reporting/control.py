@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..experiments.control import GROWING_STEPS, SAC_PENDULUM, solved_at
+from ..experiments.control import GROWING_BUDGET, GROWING_PROBLEMS, GROWING_STEPS, SAC_PENDULUM, solved_at
 from .baselines import METHOD_NAMES, by_method, seconds_per_run
 from .common import group_by, markdown, mean_columns, success_columns
 from .stats import fisher_p, interval_text, mean_interval, proportion_interval
@@ -86,7 +86,13 @@ def growing_rows(records) -> list[dict]:
                          "best_balancing_time": float(np.mean(best)),
                          "rounds": float(np.mean([len(r["result"]["rounds"]) for r in runs])),
                          "seconds_per_run": seconds_per_run(runs)})
-    return rows
+    return sorted(rows, key=lambda r: (_problem_order(r["problem"], r["n_noise"]), METHOD_ORDER[r["method"]]))
+
+
+def _problem_order(problem: str, n_noise: int) -> tuple:
+    """The problems in :data:`~lwprfq.experiments.control.GROWING_PROBLEMS`' order (any other after them)."""
+    known = (problem, n_noise) in GROWING_PROBLEMS
+    return (GROWING_PROBLEMS.index((problem, n_noise)), "", 0) if known else (len(GROWING_PROBLEMS), problem, n_noise)
 
 
 def paired_rows(choices, grid, key, default) -> list[dict]:
@@ -147,7 +153,8 @@ def growing_figure(records):
     noiseless pendulum's."""
     import matplotlib.pyplot as plt
 
-    problems = sorted({(r["setting"]["problem"], r["setting"]["n_noise"]) for r in records})
+    problems = sorted({(r["setting"]["problem"], r["setting"]["n_noise"]) for r in records},
+                      key=lambda p: _problem_order(*p))
     rows = -(-len(problems) // 2)
     fig, axes = plt.subplots(rows, 2, figsize=(13, 4.5 * rows), squeeze=False)
     for ax, (problem, k) in zip(axes.flat, problems):
@@ -155,9 +162,16 @@ def growing_figure(records):
         if (problem, k) == ("pendulum", 0):
             ax.plot(*SAC_PENDULUM, marker="*", markersize=12, color="black", linestyle="",
                     label=f"SAC after {SAC_PENDULUM[0] // 1000}k steps")
+    # one legend for every method of every panel: in the spare panel if there is one, else in the first
+    labelled = {}
+    for ax in axes.flat[:len(problems)]:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            labelled.setdefault(label, handle)
     for ax in axes.flat[len(problems):]:
         ax.set_axis_off()
-    axes.flat[0].legend(fontsize=8, loc="center right")
+    spare = len(problems) < axes.size
+    (axes.flat[-1] if spare else axes.flat[0]).legend(labelled.values(), labelled.keys(), fontsize=9 if spare else 8,
+                                                      loc="center" if spare else "center right")
     fig.tight_layout()
     return fig
 
@@ -193,8 +207,10 @@ def readme_lines(load) -> list[str]:
                            ["n_episodes", "ours", "ours_95ci", "riedmiller", "riedmiller_95ci", "fisher_p"]), ""]
     if load("growing"):
         lines += ["**The growing batch** (`notebooks/08_control.ipynb`: the learner gathers its own episodes, 10 a "
-                  "round with 10 % random actions, and refits; `solved` the runs whose greedy policy balanced every "
-                  "one of 20 evaluation episodes, at the transitions shown as a median):", "",
+                  "round with 10 % random actions, and refits from scratch; `solved` the runs whose greedy policy "
+                  "balanced every one of 20 evaluation episodes within the budget of "
+                  f"{GROWING_BUDGET['pendulum']:,} transitions ({GROWING_BUDGET['double_pendulum']:,} on the double "
+                  "pendulum), at the transitions shown as a median):", "",
                   markdown(growing_rows(load("growing")),
                            ["problem", "n_noise", "method", "solved", "transitions_to_success_median",
                             "final_balancing_time", "final_balancing_time_95ci", "final_success"]), "",
