@@ -272,4 +272,6 @@ def growing_choices(n_runs=GROWING_RUNS):
     """The growing batch's [choice]s measured (:data:`GROWING_CHOICES`), each beside the grid's runs."""
     settings = tuple({"method": method, "problem": "pendulum", "n_noise": 0, **choice_setting(key, value)}
                      for key, values, method in GROWING_CHOICES for value in values)
-    return [Group("growing_choices", run_growing, settings, n_runs, same_as_grid, growing_protocol())]
+    # the quick tier takes one record per measured setting (its cheapest method's), not per method too: each
+    # method's growing batch is the grid's (a tree run costs minutes), only the setting's code path is new
+    return [Group("growing_choices", run_growing, settings, n_runs, same_as_grid, growing_protocol(), kinds=())]
