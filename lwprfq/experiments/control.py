@@ -127,9 +127,8 @@ GROWING_PROBLEMS = (("pendulum", 0), ("pendulum", 2), ("pendulum", 4), ("double_
 #: and on Table I's pendulum; on the double pendulum (a budget of 50k transitions with 9 inputs) the paper's three
 #: variants and LSPI.  Its trees and NFQ (the costliest there: a forest or a network retrained on all the data at
 #: every iteration, on five times the pendulum's data) are the full grid's (GROWING_FULL), not computed yet.
-GROWING_GRID = {**{problem: GROWING_METHODS for problem in GROWING_PROBLEMS if problem[0] != "double_pendulum"},
-                ("double_pendulum", 0): ("constant_D", "learning_D", "online", "lspi")}
 GROWING_FULL = {problem: GROWING_METHODS for problem in GROWING_PROBLEMS}
+GROWING_GRID = {**GROWING_FULL, ("double_pendulum", 0): ("constant_D", "learning_D", "online", "lspi")}
 #: [choice] transitions after which a run stops: SAC's 10k steps on the pendulum beside (Minari's description), and
 #: the target of notebook 08 (every evaluation episode balanced within 10k transitions)
 GROWING_BUDGET = {"pendulum": 10_000, "double_pendulum": 50_000, "table1": 10_000}

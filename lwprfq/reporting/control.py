@@ -108,7 +108,7 @@ def paired_rows(choices, grid, key, default) -> list[dict]:
     for values, runs in group_by(choices + paired, lambda r: tuple(r["setting"].get(k, d)
                                                                     for k, d in zip(keys, defaults))).items():
         rows += [{**dict(zip(keys, values)), **row} for row in growing_rows(runs)]
-    return sorted(rows, key=lambda r: (r["problem"], r["n_noise"], METHOD_ORDER[r["method"]],
+    return sorted(rows, key=lambda r: (_problem_order(r["problem"], r["n_noise"]), METHOD_ORDER[r["method"]],
                                        *(o for k in keys for o in _value_order(r[k]))))
 
 
