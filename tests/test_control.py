@@ -7,11 +7,14 @@ import pytest
 from scipy import stats
 
 from lwprfq.experiments.control import solved_at
+from lwprfq.reporting.common import extrapolated_seconds
 from lwprfq.reporting.control import (
+    cost_rows,
     epsilon_rows,
     growing_curves,
     growing_rows,
     nfq_choice_rows,
+    nfq_full_seconds,
     nfq_rows,
     paired_rows,
 )
@@ -40,6 +43,22 @@ def test_nfq_choice_rows_count_per_cell():
     rows = nfq_choice_rows(recs)
     assert [(r["iterations"], r["warm_start"], r["successes"]) for r in rows] == [
         (20, False, "3/4"), (20, True, "0/4"), (50, False, "1/4")]
+
+
+def test_cost_rows_sum_each_experiments_recorded_seconds_and_all_of_them():
+    rows = cost_rows({"nfq_table1": _nfq(50, 1, 3), "growing": [_run("online", [(100, 10, 0.0)])] * 2})
+    assert [(r["experiment"], r["records"]) for r in rows] == [("nfq_table1", 3), ("growing", 2), ("all", 5)]
+    assert [r["task_hours"] * 3600 for r in rows] == pytest.approx([3.0, 4.0, 7.0])
+
+
+def test_the_full_scale_is_extrapolated_linearly_in_the_episodes_per_group():
+    recs = [dict(r, meta={"seconds": secs}) for size, secs in ((50, 2.0), (100, 3.0)) for r in _nfq(size, 0, 2)]
+    # a line through (50, 2 s) and (100, 3 s): 400 episodes cost 9 s a run; never below the cheapest size's 2 s
+    assert extrapolated_seconds(recs, (), (10, 400), 5) == pytest.approx((2.0 + 9.0) * 5)
+    assert nfq_full_seconds(recs) == pytest.approx(50 * sum(1.0 + n / 50 for n in (50, 100, 150, 200, 300, 400)))
+    other = [dict(r, setting={**r["setting"], "method": "b"}) for r in recs]
+    both = [dict(r, setting={**r["setting"], "method": "a"}) for r in recs] + other
+    assert extrapolated_seconds(both, "method", (400,), 1) == pytest.approx(18.0)
 
 
 def _run(method, rounds, problem="pendulum", k=0):

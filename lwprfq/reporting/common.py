@@ -59,6 +59,29 @@ def group_by(records, key) -> dict:
     return groups
 
 
+def task_seconds(records) -> float:
+    """The task time of ``records``: the sum of their runs' ``meta.seconds`` (one worker's time; on two workers the
+    wall time is about half of it)."""
+    return float(sum(r["meta"]["seconds"] for r in records))
+
+
+def extrapolated_seconds(records, key, sizes, n_runs: int, size: str = "n_trajectories") -> float:
+    """The task-seconds of a grid of ``sizes`` x ``n_runs`` runs per group of ``key``, from the records' times.
+
+    Per group (``key`` as in :func:`group_by`; ``()`` for one group), the mean seconds of a run at each recorded
+    ``size``, extrapolated linearly in the size (a straight line through the recorded sizes, never below the
+    cheapest one's mean), times the runs.
+    """
+    total = 0.0
+    for runs in group_by(records, key).values():
+        per_size = group_by(runs, size)
+        xs = np.array(sorted(per_size), dtype=float)
+        secs = np.array([np.mean([r["meta"]["seconds"] for r in per_size[s]]) for s in sorted(per_size)])
+        slope, intercept = np.polyfit(xs, secs, 1) if xs.size > 1 else (secs[0] / xs[0], 0.0)
+        total += sum(max(slope * n + intercept, secs.min()) for n in sizes) * n_runs
+    return float(total)
+
+
 def success_columns(successes: int, runs: int, paper: int | None, paper_runs: int = 10) -> dict:
     """The exact 95 % interval of the success probability and, beside a paper's count, Fisher's p."""
     out = {"success_95ci": interval_text(*proportion_interval(successes, runs))}

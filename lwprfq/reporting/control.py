@@ -6,7 +6,7 @@ import numpy as np
 
 from ..experiments.control import GROWING_BUDGET, GROWING_PROBLEMS, GROWING_STEPS, SAC_PENDULUM, solved_at
 from .baselines import METHOD_NAMES, by_method, seconds_per_run
-from .common import group_by, markdown, mean_columns, success_columns
+from .common import extrapolated_seconds, group_by, markdown, mean_columns, success_columns, task_seconds
 from .stats import fisher_p, interval_text, mean_interval, proportion_interval
 
 #: every method's place in the tables and its colour in the plots: METHOD_NAMES' order
@@ -174,6 +174,23 @@ def growing_figure(records):
                                                       loc="center" if spare else "center right")
     fig.tight_layout()
     return fig
+
+
+def cost_rows(experiments: dict) -> list[dict]:
+    """The task time of notebook 08's records: per experiment (``name -> records``), its records and hours (one
+    worker's recorded seconds summed), and a last row for them all."""
+    rows = [{"experiment": name, "records": len(records), "task_hours": task_seconds(records) / 3600}
+            for name, records in experiments.items()]
+    return rows + [{"experiment": "all", "records": sum(r["records"] for r in rows),
+                    "task_hours": sum(r["task_hours"] for r in rows)}]
+
+
+def nfq_full_seconds(records) -> float:
+    """The task-seconds of Riedmiller's Table 1 at his six sizes (:data:`~lwprfq.experiments.control.NFQ_FULL`), 50
+    repetitions each, extrapolated linearly in the episodes from the committed repetitions' times."""
+    from ..experiments.control import NFQ_FULL, NFQ_RUNS
+
+    return extrapolated_seconds(records, (), NFQ_FULL["sizes"], NFQ_RUNS)
 
 
 def write_control(load, save_table, save_figure) -> None:

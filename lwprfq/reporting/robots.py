@@ -14,7 +14,7 @@ import numpy as np
 
 from ..experiments.robots import LWPR_METHODS, METHODS, ROBOT_INPUTS, ROBOTS
 from .baselines import METHOD_NAMES
-from .common import group_by, markdown, mean_columns
+from .common import extrapolated_seconds, group_by, markdown, mean_columns
 from .relevance import pooled
 from .stats import mean_interval
 
@@ -197,22 +197,12 @@ def readme_lines(load) -> list[str]:
 
 
 def full_scale_seconds(records, full=None) -> float:
-    """The task-seconds of ``full`` (default :data:`~lwprfq.experiments.robots.ROBOTS_FULL`), from the records' times.
-
-    Per robot, noise count and method, the mean seconds of a run at each committed size, extrapolated
-    linearly in the episodes (a straight line through the committed sizes), times the runs.
-    """
+    """The task-seconds of ``full`` (default :data:`~lwprfq.experiments.robots.ROBOTS_FULL`), from the records' times:
+    per robot, noise count and method, extrapolated linearly in the episodes (:func:`extrapolated_seconds`)."""
     from ..experiments.robots import ROBOTS_FULL
 
     full = ROBOTS_FULL if full is None else full
-    total = 0.0
-    for _, runs in group_by(records, ("robot", "n_noise", "method")).items():
-        per_size = group_by(runs, "n_trajectories")
-        sizes = np.array(sorted(per_size), dtype=float)
-        secs = np.array([np.mean([r["meta"]["seconds"] for r in per_size[s]]) for s in sorted(per_size)])
-        slope, intercept = np.polyfit(sizes, secs, 1) if sizes.size > 1 else (secs[0] / sizes[0], 0.0)
-        total += sum(max(slope * n + intercept, secs.min()) for n in full["sizes"]) * full["n_runs"]
-    return float(total)
+    return extrapolated_seconds(records, ("robot", "n_noise", "method"), full["sizes"], full["n_runs"])
 
 
 def coverage_correlation(records, robot: str = "pendulum") -> tuple[float, float, int]:
