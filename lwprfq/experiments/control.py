@@ -125,11 +125,9 @@ GROWING_METHODS = ("constant_D", "learning_D", "online", "trees", "lspi", "nfq")
 GROWING_PROBLEMS = (("pendulum", 0), ("pendulum", 2), ("pendulum", 4), ("double_pendulum", 0), ("table1", 0))
 #: the full grid, (problem, n_noise) -> methods: every method on every problem
 GROWING_FULL = {problem: GROWING_METHODS for problem in GROWING_PROBLEMS}
-#: the committed grid, (problem, n_noise) -> methods: every method on the pendulum robot with 0, 2 and 4 noise inputs
-#: and on Table I's pendulum; on the double pendulum (a budget of 50k transitions with 9 inputs) the paper's three
-#: variants and LSPI.  Its trees and NFQ (the costliest there: a forest or a network retrained on all the data at
-#: every iteration, on five times the pendulum's data) are the full grid's (GROWING_FULL), not computed yet.
-GROWING_GRID = {**GROWING_FULL, ("double_pendulum", 0): ("constant_D", "learning_D", "online", "lspi")}
+#: the committed grid, (problem, n_noise) -> methods: the full grid, every method on the pendulum robot with 0, 2 and 4
+#: noise inputs, on the double pendulum and on Table I's pendulum
+GROWING_GRID = GROWING_FULL
 #: [choice] transitions after which a run stops: SAC's 10k steps on the pendulum beside (Minari's description), and
 #: the target of notebook 08 (every evaluation episode balanced within 10k transitions)
 GROWING_BUDGET = {"pendulum": 10_000, "double_pendulum": 50_000, "table1": 10_000}
