@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..experiments.paper import TABLE1_MAX_STEPS
-from .common import group_by, markdown, mean_columns, success_columns
+from .common import group_by, markdown, mean_columns, seconds_per_run, success_columns
 from .paper import PAPER_TABLE1, PAPER_TABLE2, VARIANT_NAMES
 from .stats import interval_text, median_interval
 
@@ -26,11 +26,6 @@ def method_of(record) -> str:
     if "variant" in s:
         return s["variant"]
     return "learning_D" if "penalty" in s else "constant_D"
-
-
-def seconds_per_run(records) -> float:
-    """The mean wall time of the records' runs (``meta.seconds``)."""
-    return float(np.mean([r["meta"]["seconds"] for r in records]))
 
 
 def by_method(records, key) -> list[tuple]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .baselines import METHOD_NAMES
-from .common import group_by, mean_columns
+from .common import group_by, mean_columns, seconds_per_run
 
 
 def acrobot_rows(records) -> list[dict]:
@@ -21,7 +21,7 @@ def acrobot_rows(records) -> list[dict]:
                      "goals_in_data": "/".join(str(x["goals_in_data"]) for x in res),
                      "success_per_run": "/".join(f"{x['success']:.2f}" for x in res),
                      "v_min": float(min(x["v_min"] for x in res)), "v_max": float(max(x["v_max"] for x in res)),
-                     "seconds_per_run": float(np.mean([r["meta"]["seconds"] for r in runs]))})
+                     "seconds_per_run": seconds_per_run(runs)})
     return rows
 
 

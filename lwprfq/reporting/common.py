@@ -65,6 +65,11 @@ def task_seconds(records) -> float:
     return float(sum(r["meta"]["seconds"] for r in records))
 
 
+def seconds_per_run(records) -> float:
+    """The mean wall time of the records' runs (``meta.seconds``)."""
+    return float(np.mean([r["meta"]["seconds"] for r in records]))
+
+
 def extrapolated_seconds(records, key, sizes, n_runs: int, size: str = "n_trajectories") -> float:
     """The task-seconds of a grid of ``sizes`` x ``n_runs`` runs per group of ``key``, from the records' times.
 
@@ -75,8 +80,9 @@ def extrapolated_seconds(records, key, sizes, n_runs: int, size: str = "n_trajec
     total = 0.0
     for runs in group_by(records, key).values():
         per_size = group_by(runs, size)
-        xs = np.array(sorted(per_size), dtype=float)
-        secs = np.array([np.mean([r["meta"]["seconds"] for r in per_size[s]]) for s in sorted(per_size)])
+        recorded = sorted(per_size)
+        xs = np.array(recorded, dtype=float)
+        secs = np.array([seconds_per_run(per_size[s]) for s in recorded])
         slope, intercept = np.polyfit(xs, secs, 1) if xs.size > 1 else (secs[0] / xs[0], 0.0)
         total += sum(max(slope * n + intercept, secs.min()) for n in sizes) * n_runs
     return float(total)

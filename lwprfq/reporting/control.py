@@ -4,9 +4,26 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..experiments.control import GROWING_BUDGET, GROWING_PROBLEMS, GROWING_STEPS, SAC_PENDULUM, solved_at
-from .baselines import METHOD_NAMES, by_method, seconds_per_run
-from .common import extrapolated_seconds, group_by, markdown, mean_columns, success_columns, task_seconds
+from ..experiments.control import (
+    GROWING_BUDGET,
+    GROWING_PROBLEMS,
+    GROWING_STEPS,
+    NFQ_FULL,
+    NFQ_PAPER,
+    NFQ_RUNS,
+    SAC_PENDULUM,
+    solved_at,
+)
+from .baselines import METHOD_NAMES, by_method
+from .common import (
+    extrapolated_seconds,
+    group_by,
+    markdown,
+    mean_columns,
+    seconds_per_run,
+    success_columns,
+    task_seconds,
+)
 from .stats import fisher_p, interval_text, mean_interval, proportion_interval
 
 #: every method's place in the tables and its colour in the plots: METHOD_NAMES' order
@@ -188,14 +205,11 @@ def cost_rows(experiments: dict) -> list[dict]:
 def nfq_full_seconds(records) -> float:
     """The task-seconds of Riedmiller's Table 1 at his six sizes (:data:`~lwprfq.experiments.control.NFQ_FULL`), 50
     repetitions each, extrapolated linearly in the episodes from the committed repetitions' times."""
-    from ..experiments.control import NFQ_FULL, NFQ_RUNS
-
     return extrapolated_seconds(records, (), NFQ_FULL["sizes"], NFQ_RUNS)
 
 
 def write_control(load, save_table, save_figure) -> None:
     """Notebook 08's tables and its figure (balancing time against transitions gathered)."""
-    from ..experiments.control import NFQ_PAPER
     from ..experiments.robots import ROBOT_D
 
     if load("nfq_table1"):
@@ -213,8 +227,6 @@ def write_control(load, save_table, save_figure) -> None:
 
 def readme_lines(load) -> list[str]:
     """README lines for notebook 08."""
-    from ..experiments.control import NFQ_PAPER
-
     lines = []
     if load("nfq_table1"):
         lines += ["**NFQ against its own paper** (`notebooks/08_control.ipynb`; Riedmiller 2005, Table 1, on our "

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..experiments.robots import LWPR_METHODS, METHODS, ROBOT_INPUTS, ROBOTS
 from .baselines import METHOD_NAMES
-from .common import extrapolated_seconds, group_by, markdown, mean_columns
+from .common import extrapolated_seconds, group_by, markdown, mean_columns, seconds_per_run
 from .relevance import pooled
 from .stats import mean_interval
 
@@ -66,7 +66,7 @@ def robot_rows(records) -> list[dict]:
                **mean_columns("balancing_time", [x["mean_length"] for x in res], (0, TIME_LIMIT)),
                **mean_columns("success", [x["success"] for x in res], (0, 1)),
                "rfs_per_action": None, "real_share": None, "uniform_share": ROBOT_INPUTS[robot] / n_in,
-               "uncovered": None, "seconds_per_run": float(np.mean([r["meta"]["seconds"] for r in runs]))}
+               "uncovered": None, "seconds_per_run": seconds_per_run(runs)}
         if method in LWPR_METHODS:
             row["rfs_per_action"] = float(np.mean([np.mean(x["n_rfs"]) for x in res]))
             row["real_share"] = real_share(runs)
