@@ -2,7 +2,8 @@
 
 ``python -m lwprfq reproduce``                   compute the records not yet on disk, then the figures
 ``python -m lwprfq reproduce --check --quick``   recompute one record of every kind of run and compare (minutes)
-``python -m lwprfq reproduce --check``           recompute every committed record and compare (about 83 minutes)
+``python -m lwprfq reproduce --check``           recompute every committed record and compare (hours)
+``python -m lwprfq reproduce --dask ADDRESS ...`` either, on a Dask cluster
 ``python -m lwprfq figures``                     rewrite paper_figures/ and the README's results (seconds)
 ``python -m lwprfq bench``                       LWPR and Fitted-Q benchmarks
 
@@ -19,6 +20,8 @@ pin_kernels()  # before numpy loads: this process and the workers it starts use 
 
 import argparse  # noqa: E402
 import sys  # noqa: E402
+from contextlib import contextmanager  # noqa: E402
+from importlib.util import find_spec  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 #: The checkout this package lives in: its committed figures and README.
@@ -38,11 +41,12 @@ def main(argv=None) -> int:
         print(line, file=sys.stderr)
     names = getattr(args, "experiments", None) or list(EXPERIMENTS)
     if args.command == "reproduce":
-        if args.check:
-            return _check(names, args)
-        if args.fresh:
-            _require_fresh_folder(parser, args.results)
-        print(_reproduce(names, args.n_jobs, args.results, args.recompute_stale), flush=True)
+        with _backend(args.dask):
+            if args.check:
+                return _check(names, args)
+            if args.fresh:
+                _require_fresh_folder(parser, args.results)
+            print(_reproduce(names, args.n_jobs, args.results, args.recompute_stale), flush=True)
     out, readme = _figures_target(args, names, EXPERIMENTS)
     if out is None:
         print("figures not written: this run covered some experiments only, and the committed figures are drawn "
@@ -92,6 +96,12 @@ def _parser() -> argparse.ArgumentParser:
                            "a new or empty folder other than the committed records'")
             p.add_argument("--recompute-stale", action="store_true", help="recompute the records made under other "
                            "protocol constants (the old ones are kept beside, renamed *.stale)")
+            p.add_argument("--dask", default=None, metavar="ADDRESS",
+                           help="run the tasks on the Dask cluster whose scheduler is at ADDRESS (tcp://host:8786; "
+                                "pip install \"lwprfq[cluster]\"): --results, and --scratch for --check, must be "
+                                "folders every worker sees")
+            p.add_argument("--scratch", default=None, metavar="DIR",
+                           help="with --check: where the recomputed records go (default: a new temporary folder)")
     return parser
 
 
@@ -130,6 +140,13 @@ def _reproduce_problem(args, experiments) -> str | None:
         (args.quick and args.sample is not None, "--quick and --sample choose the records two ways; give one"),
         (args.check and (args.fresh or args.recompute_stale),
          "--check only reads --results; --fresh and --recompute-stale write there"),
+        (args.scratch is not None and not args.check, "--scratch goes with --check"),
+        (args.scratch is not None and Path(args.scratch).exists() and not Path(args.scratch).is_dir(),
+         f"--scratch {args.scratch}: a file, not a folder"),
+        (args.scratch is not None and Path(args.scratch).is_dir() and any(Path(args.scratch).iterdir()),
+         f"--scratch {args.scratch}: give a new or empty folder (the check compares what it computes there)"),
+        (args.dask is not None and find_spec("distributed") is None,
+         '--dask needs Dask\'s distributed scheduler: pip install "lwprfq[cluster]"'),
     ]
     return next((text for failed, text in checks if failed), None)
 
@@ -139,6 +156,20 @@ def _default_records() -> Path:
     from .experiments.records import default_results_dir
 
     return default_results_dir()
+
+
+@contextmanager
+def _backend(address):
+    """The tasks' backend: joblib's default, or the Dask cluster whose scheduler is at ``address``."""
+    if address is None:
+        yield
+        return
+    from dask.distributed import Client
+    from joblib import parallel_config
+
+    with Client(address) as client, parallel_config(backend="dask"):
+        print(f"on the Dask cluster at {address}: {len(client.scheduler_info()['workers'])} worker(s)", flush=True)
+        yield
 
 
 def _figures_target(args, names, experiments):
@@ -231,7 +262,7 @@ def _check(names, args) -> int:
     from .experiments.audit import check
 
     groups = experiment_groups(names)
-    report = check(groups, args.results, args.sample, args.n_jobs, quick=args.quick)
+    report = check(groups, args.results, args.sample, args.n_jobs, scratch=args.scratch, quick=args.quick)
     print("\n".join(report.lines()), flush=True)
     return 0 if report.ok else 1
 

@@ -2,8 +2,9 @@
 
 ``test_the_check_tier_recomputes_its_records_bit_for_bit`` is the one test
 that recomputes committed records: the quick tier (``reproduce --check
---quick``, a few minutes), or every record with ``LWPRFQ_FULL_CHECK=1``
-(about 83 minutes on 2 workers), as ``.ci/run`` documents.
+--quick``, a few minutes; long runs by their first steps), or every record
+with ``LWPRFQ_FULL_CHECK=1`` (about 8 hours on 2 workers), as ``.ci/run``
+documents.
 """
 
 from __future__ import annotations
@@ -112,6 +113,9 @@ def test_a_check_that_compares_nothing_fails_and_says_so(tmp_path, capsys):
     (["reproduce", "--results", "README.md", "table1"], "--results README.md: a file, not a folder"),
     (["reproduce", "--check", "--results", "README.md"], "--results README.md: a file, not a folder"),
     (["figures", "--out", "README.md"], "--out README.md: a file, not a folder"),
+    (["reproduce", "--scratch", "x", "table1"], "--scratch goes with --check"),
+    (["reproduce", "--check", "--scratch", "README.md"], "--scratch README.md: a file, not a folder"),
+    (["reproduce", "--check", "--scratch", "lwprfq"], "--scratch lwprfq: give a new or empty folder"),
 ])
 def test_the_command_line_refuses_nonsense_in_one_line(argv, says, capsys, monkeypatch):
     monkeypatch.chdir(CHECKOUT)
@@ -200,3 +204,59 @@ def test_without_a_checkout_the_command_line_says_where_the_records_live(argv, t
     err = capsys.readouterr().err
     assert stop.value.code == 2 and len(err.strip().splitlines()) == 1
     assert "checkout" in err and "--results DIR" in err and str(tmp_path) in err
+
+
+def stepped_run(setting, rng, steps=None):
+    """A toy run of five steps, each a draw; with ``steps``, its first steps only (as a growing batch's rounds)."""
+    draws = [float(rng.standard_normal()) for _ in range(5 if steps is None else steps)]
+    return {"steps": draws} if steps is not None else {"steps": draws, "total": sum(draws)}
+
+
+def stepped_groups():
+    prefix = runner.Prefix(weights=lambda result: [1, 2, 4, 8, 16], part=lambda result, k: result["steps"][:k],
+                           min_steps=2)
+    return [runner.Group("toy", stepped_run, ({"method": "a"},), 2, prefix=prefix)]
+
+
+def test_the_quick_tier_checks_a_long_run_by_its_first_steps_and_finds_a_change_there(tmp_path):
+    committed = tmp_path / "committed"
+    runner.run_groups(stepped_groups(), committed, n_jobs=1, progress=False)
+    (task, steps), = audit.quick_plan(stepped_groups(), committed, budget=1e-12).items()
+    assert steps[0] == 2  # no step fits the budget: the prefix's least
+    assert audit.quick_plan(stepped_groups(), committed) == {task: None}  # every step fits 3 s: the whole run
+    quick = dict(n_jobs=1, progress=False, quick=True, prefix_seconds=1e-12)
+    ok = audit.check(stepped_groups(), committed, scratch=tmp_path / "s1", **quick)
+    assert ok.ok and ok.prefixes == {"toy": [(2, 5)]}
+    assert ok.lines()[0] == "toy: 1 identical, 0 differ (1 by their first steps only: 2 to 2, 40% to 40% of each run's)"
+    path = runner.record_path(committed, task)
+    original = path.read_text()
+    for step, found_by_quick in ((1, True), (2, False)):  # inside the checked prefix, and after it
+        record = json.loads(original)
+        record["result"]["steps"][step] += 1.0
+        path.write_text(json.dumps(record))
+        report = audit.check(stepped_groups(), committed, scratch=tmp_path / f"q{step}", **quick)
+        assert report.ok is not found_by_quick
+        if found_by_quick:
+            assert report.differ["toy"] == [(path, report.differ["toy"][0][1])]
+            assert report.differ["toy"][0][1].startswith("result[1]: ")
+        full = audit.check(stepped_groups(), committed, scratch=tmp_path / f"f{step}", n_jobs=1, progress=False)
+        assert not full.ok and full.differ["toy"][0][1].startswith(f"result.steps[{step}]")
+
+
+def test_a_tampered_growing_batch_record_is_found_by_its_first_rounds(tmp_path):
+    from lwprfq.experiments import control
+
+    groups = control.growing.groups(grid={("table1", 0): ("constant_D",)})
+    (task, steps), = audit.quick_plan(groups, DEFAULT_RESULTS).items()
+    committed = runner.record_path(tmp_path, task)
+    committed.parent.mkdir(parents=True)
+    record = json.loads(runner.record_path(DEFAULT_RESULTS, task).read_text())
+    n_rounds = len(record["result"]["rounds"])
+    assert steps is not None and 2 <= steps[0] < n_rounds
+    length = record["result"]["rounds"][1]["lengths"][3]
+    record["result"]["rounds"][1]["lengths"][3] = length + 1  # the first refit's evaluation, inside the prefix
+    committed.write_text(json.dumps(record))
+    report = audit.check(groups, tmp_path, n_jobs=1, scratch=tmp_path / "scratch", progress=False, quick=True)
+    assert not report.ok
+    assert report.differ["growing"] == [(committed, f"result[1].lengths[3]: {length + 1} != {length}")]
+    assert report.prefixes == {"growing": [(steps[0], n_rounds)]}

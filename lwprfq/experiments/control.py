@@ -27,7 +27,7 @@ from ..fitted_q.evaluation import average_length
 from ..fitted_q.iteration import FittedQ
 from ..fitted_q.transitions import random_trajectories
 from . import paper, robots
-from .runner import Group, experiment
+from .runner import Group, Prefix, experiment
 
 #: Riedmiller (2005), Table 1: successful repetitions of 50 after this many random episodes
 NFQ_PAPER = {50: 23, 100: 44, 150: 48, 200: 50, 300: 50, 400: 50}
@@ -189,13 +189,15 @@ def growing_learner(method: str, problem: str, data, rng: np.random.Generator, g
     return make_baseline(method, pendulum_features(), iterations, rng)
 
 
-def run_growing(setting: dict, rng: np.random.Generator) -> dict:
+def run_growing(setting: dict, rng: np.random.Generator, steps: int | None = None) -> dict:
     """One growing-batch run: the per-round transitions, balancing time and success (and LWPR's fields).
 
     ``epsilon``, ``per_round``, ``gamma``, ``iterations`` and ``refit`` in
     the setting override the protocol's (the measurements of
     :func:`growing_choices`); ``d`` and ``factor`` size LWPR's fields
-    (:func:`growing_heuristic`).
+    (:func:`growing_heuristic`).  With ``steps``, the run stops after that
+    many rounds (each drawn as in the whole run: the quick tier's check by
+    prefix, :data:`GROWING_PREFIX`).
     """
     from ..fitted_q.growing import growing_batch
 
@@ -213,8 +215,23 @@ def run_growing(setting: dict, rng: np.random.Generator) -> dict:
                         episodes_per_round=setting.get("per_round", GROWING_PER_ROUND),
                         max_transitions=GROWING_BUDGET[problem], epsilon=setting.get("epsilon", GROWING_EPSILON),
                         min_growth=GROWING_MIN_GROWTH, refit=setting.get("refit", GROWING_REFIT),
-                        success="survived", measure=measure, seed=rng)
+                        success="survived", measure=measure, seed=rng, max_rounds=steps)
     return {"rounds": run.rounds, "first_success": run.first_success(), "n_transitions": len(run.data)}
+
+
+def round_weights(result: dict) -> list:
+    """A growing-batch round's share of its run's cost: the transitions it fits on (each fit is on all of them)."""
+    return [r["n_transitions"] for r in result["rounds"]]
+
+
+def first_rounds(result: dict, steps: int) -> list:
+    """What a growing batch's first ``steps`` rounds determine of its result: those rounds' entries."""
+    return result["rounds"][:steps]
+
+
+#: the quick tier checks a growing batch by its first rounds: at least the first fit on random episodes and the first
+#: refit on the policy's own (the run's first success and final size only the full tier checks)
+GROWING_PREFIX = Prefix(round_weights, first_rounds, min_steps=2, unit="rounds")
 
 
 @experiment
@@ -222,9 +239,9 @@ def growing(grid=None, n_runs=GROWING_RUNS):
     """The growing batch: ``grid`` maps (problem, n_noise) to its methods (default :data:`GROWING_GRID`)."""
     grid = GROWING_GRID if grid is None else grid
     settings = tuple({"method": m, "problem": p, "n_noise": k} for (p, k), methods in grid.items() for m in methods)
-    # the quick tier takes one record per method (its cheapest, on either problem), not per problem too: a
-    # run on the robot costs minutes
-    return [Group("growing", run_growing, settings, n_runs, protocol=growing_protocol(), kinds=("method",))]
+    # the quick tier checks every method on every problem, by its cheapest run's first rounds
+    return [Group("growing", run_growing, settings, n_runs, protocol=growing_protocol(),
+                  kinds=("method", "problem", "n_noise"), prefix=GROWING_PREFIX)]
 
 
 #: [choice] section VI's heuristic in the growing batch: the variants that solved the robot with ROBOT_D, its
@@ -246,7 +263,8 @@ def growing_heuristic(grid=None, n_runs=GROWING_RUNS):
     settings = tuple({"method": m, "problem": p, "n_noise": k, "d": "heuristic", "factor": GROWING_HEURISTIC_FACTOR}
                      for (p, k), methods in grid.items() for m in methods)
     # one code path more than the grid's (the heuristic's d): the quick tier takes one record, its cheapest
-    return [Group("growing_heuristic", run_growing, settings, n_runs, same_as_grid, growing_protocol(), kinds=())]
+    return [Group("growing_heuristic", run_growing, settings, n_runs, same_as_grid, growing_protocol(), kinds=(),
+                  prefix=GROWING_PREFIX)]
 
 
 #: the growing batch's [choice]s measured on the noiseless pendulum, beside the grid's runs of the same method:
@@ -272,4 +290,5 @@ def growing_choices(n_runs=GROWING_RUNS):
                      for key, values, method in GROWING_CHOICES for value in values)
     # the quick tier takes one record per measured setting (its cheapest method's), not per method too: each
     # method's growing batch is the grid's (a tree run costs minutes), only the setting's code path is new
-    return [Group("growing_choices", run_growing, settings, n_runs, same_as_grid, growing_protocol(), kinds=())]
+    return [Group("growing_choices", run_growing, settings, n_runs, same_as_grid, growing_protocol(), kinds=(),
+                  prefix=GROWING_PREFIX)]

@@ -104,6 +104,34 @@ def _quiet() -> bool:
 
 
 @dataclass(frozen=True)
+class Prefix:
+    """How the quick tier checks a long run by its first steps (rounds, iterations) instead of the whole run.
+
+    The group's ``run_fn`` takes ``steps=k`` and then computes the run's
+    first ``k`` steps only, drawing exactly what the whole run draws for
+    them, so that those steps' part of its result is the whole run's.
+
+    ``weights(result)`` gives each step of a whole run's result a weight
+    proportional to its expected cost (how the quick tier shares a record's
+    time among its steps to fit its budget); ``part(result, k)`` is what the
+    first ``k`` steps determine of a result (compared between the committed
+    record and the recomputed prefix).  At least ``min_steps`` steps are
+    checked whatever the budget.
+
+    Examples
+    --------
+    >>> rounds = Prefix(weights=lambda r: r["sizes"], part=lambda r, k: r["sizes"][:k], unit="rounds")
+    >>> rounds.part({"sizes": [10, 20, 40]}, 2)
+    [10, 20]
+    """
+
+    weights: Callable
+    part: Callable
+    min_steps: int = 1
+    unit: str = "steps"
+
+
+@dataclass(frozen=True)
 class Group:
     """The runs of one experiment: ``run_fn(setting, rng)`` for every setting, ``n_runs`` times.
 
@@ -121,6 +149,8 @@ class Group:
     #: the setting keys whose every value takes its own code path (the quick check covers each; see
     #: :func:`lwprfq.experiments.audit.quick_selection`); the other keys only size or tune a run
     kinds: tuple = ("method", "variant", "problem", "version")
+    #: how the quick tier checks a run by its first steps (None: it recomputes the whole run)
+    prefix: Prefix | None = None
 
     @property
     def fingerprint(self) -> str:
@@ -163,7 +193,7 @@ def run_tasks(experiment: str, run_fn, settings: list[dict], n_runs: int, result
 
 
 def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=None, recompute_stale: bool = False,
-               log=None, select=None, announce: bool = False) -> list[dict]:
+               log=None, select=None, announce: bool = False, prefixes=None) -> list[dict]:
     """Run every task of ``groups`` without a sound record, longest first; return all records in group order.
 
     Parameters
@@ -192,6 +222,10 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
     announce : bool, default=False
         Log, per experiment, the records found and the runs to compute
         before computing them.
+    prefixes : dict, default=None
+        ``task -> (steps, expected seconds)``: compute only these tasks'
+        first steps (their group's :class:`Prefix`; how ``reproduce --check
+        --quick`` checks a long run), scheduled by the expected seconds.
 
     With ``results_dir`` left to its default and ``LWPRFQ_REQUIRE_RECORDS=1``
     in the environment, a task without a sound record raises
@@ -215,11 +249,14 @@ def run_groups(groups, results_dir=None, n_jobs: int = 2, progress=None, stats=N
     _report_survey(summary, todo, recompute_stale, announce, log)
     if required and todo:
         raise MissingRecordsError([record_path(results_dir, t) for t in todo], results_dir)
-    todo.sort(key=expected_seconds, reverse=True)  # stable: equal estimates keep their order
+    prefixes = prefixes or {}
+    expected = {t: prefixes[t][1] if t in prefixes else expected_seconds(t) for t in todo}
+    todo.sort(key=expected.__getitem__, reverse=True)  # stable: equal estimates keep their order
     t0 = time.perf_counter()
     if todo:
         pin_kernels()  # the workers started from here load the records' OpenBLAS kernels
-        _execute_all(todo, run_fn, protocol, results_dir, n_jobs, progress, summary, t0, len(tasks))
+        steps = {t: prefixes[t][0] for t in todo if t in prefixes}
+        _execute_all(todo, run_fn, protocol, results_dir, n_jobs, progress, summary, t0, len(tasks), expected, steps)
     if stats is not None:
         stats.update(summary)
         stats["wall"] = time.perf_counter() - t0
@@ -272,20 +309,21 @@ def _sound(task, group, results_dir, recompute_stale, entry, log) -> bool:
     return True
 
 
-def _execute_all(todo, run_fn, protocol, results_dir, n_jobs, progress, summary, t0, n_tasks) -> None:
-    """Run the tasks on joblib's workers, with a bar whose time left weighs each task by its expected duration."""
+def _execute_all(todo, run_fn, protocol, results_dir, n_jobs, progress, summary, t0, n_tasks, expected, steps) -> None:
+    """Run the tasks on joblib's workers (``steps[task]`` of a task's first steps only), with a bar whose time left
+    weighs each task by its ``expected`` duration."""
     from tqdm import tqdm
 
     show = (not _quiet()) if progress is None else progress
     # a notebook or log is no terminal: update the bar every few seconds only
     interval = 0.1 if sys.stderr.isatty() else 5.0
-    expected = {t: expected_seconds(t) for t in todo}
     desc = ", ".join(summary)
     fmt = "{desc}: {percentage:3.0f}%|{bar}|{postfix} [{elapsed}<{remaining}]"
     with tqdm(total=sum(expected.values()), desc=desc, disable=not show, mininterval=interval, bar_format=fmt) as bar:
         done = n_tasks - len(todo)
         bar.set_postfix_str(f"{done}/{n_tasks} runs", refresh=False)
-        jobs = (delayed(execute)(run_fn[t.experiment], t, results_dir, protocol[t.experiment]) for t in todo)
+        jobs = (delayed(execute)(run_fn[t.experiment], t, results_dir, protocol[t.experiment], steps.get(t))
+                for t in todo)
         for task, record in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(jobs):
             done += 1
             bar.set_postfix_str(f"{done}/{n_tasks} runs", refresh=False)
@@ -329,12 +367,16 @@ def fingerprint(protocol: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def execute(run_fn, task: Task, results_dir, protocol=None) -> tuple[Task, dict]:
+def execute(run_fn, task: Task, results_dir, protocol=None, steps: int | None = None) -> tuple[Task, dict]:
     """Run one task and write its record atomically; return the task and its record.
 
     The record names what made it: the experiment, setting, run and seed,
     the protocol's constants with their fingerprint, and lwprfq's version.
+    With ``steps``, only the run's first steps are computed
+    (``run_fn(setting, rng, steps=steps)``, see :class:`Prefix`), and the
+    record's ``meta`` says so.
     """
+    kwargs = {} if steps is None else {"steps": steps}
     seed = task.seed()
     protocol = dict(protocol or {})
     t0 = time.perf_counter()
@@ -346,7 +388,7 @@ def execute(run_fn, task: Task, results_dir, protocol=None) -> tuple[Task, dict]
     # the run's own messages
     with threadpool_limits(limits=1, user_api="blas"), warnings.catch_warnings():
         warnings.simplefilter("ignore", QRangeWarning)
-        result = run_fn(dict(task.setting), np.random.default_rng(seed))
+        result = run_fn(dict(task.setting), np.random.default_rng(seed), **kwargs)
     record = {
         "experiment": task.experiment,
         "setting": dict(task.setting),
@@ -355,11 +397,15 @@ def execute(run_fn, task: Task, results_dir, protocol=None) -> tuple[Task, dict]
         "protocol": protocol,
         "fingerprint": fingerprint(protocol),
         "result": result,
-        "meta": {"seconds": time.perf_counter() - t0, "lwprfq_version": __version__},
+        "meta": {"seconds": time.perf_counter() - t0, "lwprfq_version": __version__, **_prefix_meta(steps)},
     }
     text = _dumps(record)
     atomic_write(record_path(results_dir, task), lambda fh: fh.write(text.encode()))
     return task, record
+
+
+def _prefix_meta(steps) -> dict:
+    return {} if steps is None else {"prefix_steps": steps}
 
 
 _NUMBER_LIST = re.compile(r"\[\s*(-?[0-9][^\[\]{}\"]*?)\s*\]")
