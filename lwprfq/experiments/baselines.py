@@ -72,10 +72,16 @@ def run_mountain_car(setting: dict, rng: np.random.Generator, trees_iterations: 
     return paper.goal_run(setting, rng, lambda data: make_baseline(setting["method"], features, trees_iterations, rng))
 
 
-def run_table2(setting: dict, rng: np.random.Generator, trees_iterations: int = TREES_TABLE2_ITERATIONS) -> dict:
+def run_table2(setting: dict, rng: np.random.Generator, trees_iterations: int = TREES_TABLE2_ITERATIONS,
+               steps: int | None = None) -> dict:
+    """One Table II run of a baseline; the trees' record keeps each iteration's trace
+    (:func:`~lwprfq.experiments.paper.iteration_trace`), by whose first ``steps`` iterations the quick tier checks
+    it."""
     features = pendulum_features(setting["n_noise"])
-    result, _ = paper.noise_run(setting, rng, lambda data: make_baseline(
-        setting["method"], features, trees_iterations, rng))
+    result, learner = paper.noise_run(setting, rng, lambda data: make_baseline(
+        setting["method"], features, trees_iterations, rng), steps)
+    if steps is None and setting["method"] == "trees":
+        result["per_iteration"] = paper.iteration_trace(learner)
     return result
 
 
@@ -123,5 +129,7 @@ def table2(methods=METHODS, noise=paper.TABLE2_NOISE, n_runs_lspi=paper.TABLE2_R
         runs = n_runs_trees if method == "trees" else n_runs_lspi
         settings = tuple({"method": method, "n_noise": k} for k in noise)
         protocol = _protocol(paper.table2_protocol(), TREES_TABLE2_ITERATIONS)
-        groups.append(Group("table2_baselines", run_table2, settings, runs, paper.table2_seed, protocol))
+        prefix = paper.ITERATIONS_PREFIX if method == "trees" else None  # LSPI's runs take seconds
+        groups.append(Group("table2_baselines", run_table2, settings, runs, paper.table2_seed, protocol,
+                            prefix=prefix))
     return groups

@@ -18,7 +18,7 @@ from ..fitted_q.evaluation import average_length, bellman_residual, steps_to_goa
 from ..fitted_q.iteration import FittedQ, OnlineFittedQ
 from ..fitted_q.regressors import LWPRRegressor
 from ..fitted_q.transitions import random_trajectories
-from .runner import Group, experiment
+from .runner import Group, Prefix, experiment
 
 GAMMA = 0.95  # [ref] both problems
 
@@ -208,36 +208,69 @@ def mountain_car(d_values=MC_D, penalties=MC_PENALTIES, sizes=MC_SIZES, n_runs_c
 # Table II
 
 
-def run_table2(setting: dict, rng: np.random.Generator) -> dict:
+def run_table2(setting: dict, rng: np.random.Generator, steps: int | None = None) -> dict:
     """One Table II run: average balance time after 300 constant-D iterations.
 
     Also records, per action, which inputs the final models use (see
     :mod:`lwprfq.lwpr.relevance`): the paper's claim that only the relevant
-    dimensions are selected.
+    dimensions are selected; and each iteration's change and range of Q
+    (:func:`iteration_trace`).  With ``steps``, only the first iterations'
+    trace (the quick tier's check by prefix, :data:`ITERATIONS_PREFIX`).
     """
     result, learner = noise_run(setting, rng,
-                                 lambda data: make_learner("constant_D", TABLE2_D, 0.0, TABLE2_ITERATIONS))
-    result["n_rfs"] = n_rfs(learner)
-    result["relevance"] = [relevance_record(m) for m in learner.models_]
+                                 lambda data: make_learner("constant_D", TABLE2_D, 0.0, TABLE2_ITERATIONS), steps)
+    if steps is None:
+        result["n_rfs"] = n_rfs(learner)
+        result["relevance"] = [relevance_record(m) for m in learner.models_]
+        result["per_iteration"] = iteration_trace(learner)
     return result
 
 
-def noise_run(setting: dict, rng: np.random.Generator, build):
+def noise_run(setting: dict, rng: np.random.Generator, build, steps: int | None = None):
     """The Table II protocol with the learner ``build(data)`` returns: ``(result, fitted learner)``.
 
     The pendulum with ``setting["n_noise"]`` noise problems, random
     trajectories (``setting.get("n_trajectories")``, Table II's 5000 by
     default), 500 evaluation starts; ``result`` holds ``average_length``,
     ``n_transitions`` and ``iterations``, to which callers add what they
-    measure on the learner.
+    measure on the learner.  With ``steps`` (a Fitted-Q learner), only its
+    first ``steps`` iterations run, and ``result`` holds their
+    :func:`iteration_trace` alone (no evaluation).
     """
     env = pendulum_with_noise(setting["n_noise"])
     data = random_trajectories(env, setting.get("n_trajectories", TABLE2_TRAJECTORIES), TABLE1_MAX_STEPS, rng=rng)
     starts = env.sample_starts(TABLE2_EVAL_STARTS, rng)
-    learner = build(data).fit(data)
+    learner = build(data)
+    if steps is not None:  # a parameter of an unfitted estimator, validated by fit
+        learner.max_iterations = steps
+        return {"per_iteration": iteration_trace(learner.fit(data))}, learner
+    learner.fit(data)
     res = average_length(env, learner.greedy_action, starts, TABLE1_MAX_STEPS, rng=rng)
     result = {"average_length": res.mean_length, "n_transitions": len(data), "iterations": learner.n_iterations_}
     return result, learner
+
+
+def iteration_trace(learner: FittedQ) -> dict:
+    """Each iteration's ``delta`` (the largest change of Q on the data) and range of Q on the training states: what
+    a Fitted-Q run's first iterations determine of its record (:data:`ITERATIONS_PREFIX`)."""
+    h = learner.history_
+    return {"delta": [it.delta for it in h], "q_min": [it.q_range[0] for it in h],
+            "q_max": [it.q_range[1] for it in h]}
+
+
+def iteration_weights(result: dict) -> list:
+    """A Fitted-Q run's iterations, of equal cost; none for a record made before its trace was kept."""
+    return [1.0] * len(result.get("per_iteration", {}).get("delta", []))
+
+
+def first_iterations(result: dict, steps: int) -> dict:
+    """What a Fitted-Q run's first ``steps`` iterations determine of its result: their trace."""
+    return {key: values[:steps] for key, values in result["per_iteration"].items()}
+
+
+#: the quick tier checks a long Fitted-Q run by its first iterations (its evaluation and later iterations only the
+#: full tier checks)
+ITERATIONS_PREFIX = Prefix(iteration_weights, first_iterations, min_steps=1, unit="iterations")
 
 
 def relevance_record(model) -> dict:
@@ -264,7 +297,7 @@ def table2_seed(setting: dict) -> tuple:
 def table2(noise=TABLE2_NOISE, n_runs=TABLE2_RUNS):
     """Table II: the pendulum with each number of noise problems (the quick check runs each count once)."""
     return [Group("table2", run_table2, tuple({"n_noise": k} for k in noise), n_runs, protocol=table2_protocol(),
-                  kinds=("n_noise",))]
+                  kinds=("n_noise",), prefix=ITERATIONS_PREFIX)]
 
 
 # ----------------------------------------------------------------------------
