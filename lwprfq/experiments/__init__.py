@@ -4,7 +4,7 @@ from collections import Counter
 from importlib.util import find_spec
 from pathlib import Path
 
-from . import baselines, beyond, control, robots, sensitivity
+from . import baselines, beyond, control, controllability, robots, sensitivity
 from .paper import d_heuristic, mountain_car, table1, table2
 from .records import DEFAULT_RESULTS
 from .relevance import relevance_learning_D
@@ -32,7 +32,8 @@ GYMNASIUM_EXPERIMENTS = {"acrobot": beyond.acrobot, "mountain_car_versions": bey
 #: experiments that need MuJoCo (the ``mujoco`` extra)
 MUJOCO_EXPERIMENTS = {"robots": robots.robots, "robots_d": robots.robots_d, "robots_heuristic": robots.robots_heuristic,
                       "growing": control.growing, "growing_choices": control.growing_choices,
-                      "growing_heuristic": control.growing_heuristic}
+                      "growing_heuristic": control.growing_heuristic,
+                      "controllability": controllability.controllability}
 if find_spec("gymnasium") is not None:
     EXPERIMENTS |= GYMNASIUM_EXPERIMENTS
     if find_spec("mujoco") is not None:
@@ -95,6 +96,7 @@ def experiment_groups(names) -> list:
 
 
 __all__ = ["EXPERIMENTS", "GYMNASIUM_EXPERIMENTS", "MUJOCO_EXPERIMENTS", "baselines", "beyond", "control",
+           "controllability",
            "d_heuristic", "experiment_groups", "left_out", "mountain_car", "relevance_learning_D", "robots",
            "run_experiments", "run_groups", "run_tasks", "seed_sequence", "sensitivity", "setting_key", "table1",
            "table2"]
