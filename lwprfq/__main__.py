@@ -113,11 +113,23 @@ def _validate(parser, args, experiments) -> None:
 
 
 def _folder_problem(args) -> str | None:
-    """What is wrong with --results and --out, if anything."""
+    """What is wrong with --results, --out and --scratch, if anything (paths compared resolved)."""
+    from .experiments.records import DEFAULT_RESULTS
+
     reads_only = args.command == "figures" or args.check
-    for flag, value in (("--results", args.results), ("--out", args.out)):
+    folders = (("--results", args.results), ("--out", args.out), ("--scratch", getattr(args, "scratch", None)))
+    for flag, value in folders:
+        if value is not None and not value.strip():
+            return f"{flag} {value!r}: an empty path; give a folder"
         if value is not None and Path(value).exists() and not Path(value).is_dir():
             return f"{flag} {value}: a file, not a folder"
+        writes = not (flag == "--results" and reads_only)
+        if value is not None and writes and Path(value).resolve() == CHECKOUT.resolve():
+            return (f"{flag} {value}: that is the checkout itself ({CHECKOUT}), where it would write beside the "
+                    f"package; give a folder of its own (the committed records are {DEFAULT_RESULTS})")
+    for flag, value in folders[1:]:
+        if value is not None and Path(value).resolve() == DEFAULT_RESULTS.resolve():
+            return f"{flag} {value}: that is the committed records' folder, which it would write into; give another"
     if args.results is not None and reads_only and not Path(args.results).is_dir():
         return f"--results {args.results}: no such folder"
     if args.results is None and reads_only and not _default_records().is_dir():
@@ -199,11 +211,8 @@ def _figures_target(args, names, experiments):
 def _bench(args) -> int:
     from .experiments import bench as b
 
-    if args.seeds < 1:
-        _parser().exit(2, f"python -m lwprfq bench: error: --seeds {args.seeds}: give a positive number of seeds\n")
-    if args.c_library is not None and not Path(args.c_library).is_file():
-        _parser().exit(2, f"python -m lwprfq bench: error: --c-library {args.c_library}: no such file\n")
     others = ("fitted_q", "learning_d", "trees", "trees_iterations", "files", "derivatives")
+    _check_bench(args, sorted(b.TASKS) + list(others))
     lwpr_tasks = [t for t in args.tasks if t not in others]
     if lwpr_tasks or not args.tasks:
         print(b.format_results(b.run(lwpr_tasks, range(args.seeds))))
@@ -222,6 +231,17 @@ def _bench(args) -> int:
 
         print(markdown(b.trees_iterations(), digits=3))
     return 0
+
+
+def _check_bench(args, known) -> None:
+    """Refuse, in one line with exit status 2, bench arguments that make no sense."""
+    unknown = sorted(set(args.tasks) - set(known))
+    problem = ((args.seeds < 1 and f"--seeds {args.seeds}: give a positive number of seeds")
+               or (args.c_library is not None and not Path(args.c_library).is_file()
+                   and f"--c-library {args.c_library}: no such file")
+               or (unknown and f"unknown task(s) {unknown}; choose from {known}"))
+    if problem:
+        _parser().exit(2, f"python -m lwprfq bench: error: {problem}\n")
 
 
 def _require_fresh_folder(parser, results) -> None:

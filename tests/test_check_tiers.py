@@ -116,6 +116,14 @@ def test_a_check_that_compares_nothing_fails_and_says_so(tmp_path, capsys):
     (["reproduce", "--scratch", "x", "table1"], "--scratch goes with --check"),
     (["reproduce", "--check", "--scratch", "README.md"], "--scratch README.md: a file, not a folder"),
     (["reproduce", "--check", "--scratch", "lwprfq"], "--scratch lwprfq: give a new or empty folder"),
+    (["bench", "nosuchbench"], "unknown task(s) ['nosuchbench']"),
+    (["reproduce", "table1", "--results", ""], "--results '': an empty path"),
+    (["figures", "--out", " "], "--out ' ': an empty path"),
+    (["reproduce", "table1", "--results", "."], "--results .: that is the checkout itself"),
+    (["reproduce", "table1", "--results", "lwprfq/.."], "--results lwprfq/..: that is the checkout itself"),
+    (["figures", "--out", "."], "--out .: that is the checkout itself"),
+    (["figures", "--out", "data/results/"], "--out data/results/: that is the committed records' folder"),
+    (["reproduce", "--check", "--scratch", "data/../data/results"], "that is the committed records' folder"),
 ])
 def test_the_command_line_refuses_nonsense_in_one_line(argv, says, capsys, monkeypatch):
     monkeypatch.chdir(CHECKOUT)

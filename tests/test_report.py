@@ -78,3 +78,21 @@ def test_heuristic_rows_put_the_grid_beside_the_heuristic(tmp_path):
 def test_markdown_shows_every_column_of_rows_that_differ():
     text = report.markdown([{"a": 1, "b": 2.5}, {"a": 3, "c": "x"}])
     assert text.splitlines()[0] == "| a | b | c |" and "| 3 | - | x |" in text
+
+
+def test_the_published_outputs_are_what_the_committed_records_give(tmp_path):
+    """paper_figures/ (tables, the claims ledger, figures) and the README's results block, regenerated from the
+    committed records into a scratch folder, are the committed bytes: a change to reporting/ or claims.py that moves
+    a published number fails here until `python -m lwprfq figures` has rewritten them."""
+    from lwprfq.__main__ import CHECKOUT
+    from lwprfq.experiments.records import DEFAULT_RESULTS
+
+    written = figures.write_all(DEFAULT_RESULTS, tmp_path / "figures")
+    committed = sorted(p.name for p in (CHECKOUT / "paper_figures").iterdir())
+    assert sorted(p.name for p in written) == committed
+    stale = [p.name for p in written if p.read_bytes() != (CHECKOUT / "paper_figures" / p.name).read_bytes()]
+    assert not stale, f"paper_figures/ is stale: {stale}; `python -m lwprfq figures` rewrites it"
+    readme = tmp_path / "README.md"
+    readme.write_text((CHECKOUT / "README.md").read_text())
+    assert figures.update_readme(readme, DEFAULT_RESULTS)
+    assert readme.read_text() == (CHECKOUT / "README.md").read_text(), "the README's results block is stale"
