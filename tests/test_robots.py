@@ -13,7 +13,7 @@ from gymnasium import spaces  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from lwprfq.envs.wrappers import DiscreteActions, NoiseInputs, make_robot  # noqa: E402
-from lwprfq.experiments import robots, runner  # noqa: E402
+from lwprfq.experiments import control, robots, runner  # noqa: E402
 from lwprfq.experiments.records import DEFAULT_RESULTS, load_records  # noqa: E402
 from lwprfq.fitted_q.rollouts import evaluate_policy, random_transitions  # noqa: E402
 from lwprfq.reporting import claims  # noqa: E402
@@ -222,6 +222,24 @@ def test_the_ledger_row_follows_its_rule(committed):
     assert row["verdict"] == {4: "holds", 0: "does not hold"}.get(sum(passed), "holds in part")
     assert row["condition"].endswith(f"{sum(passed)} of 4 pass")
     assert claims.robots_claim([r for r in committed if r["setting"]["robot"] == "pendulum"]) is None
+    # the published row: the fifth test on the growing batch (notebook 08's target), recomputed from its records
+    grown = [r for r in load_records("growing") if r["setting"]["problem"] == "pendulum"
+             and r["setting"]["method"] in robots.LWPR_METHODS]
+    k5 = max(r["setting"]["n_noise"] for r in grown)
+
+    def solved_within_budget(method):
+        runs = [r for r in grown if r["setting"]["n_noise"] == k5 and r["setting"]["method"] == method]
+        got = [r for r in runs if r["result"]["first_success"] is not None
+               and r["result"]["first_success"] <= control.GROWING_BUDGET["pendulum"]]
+        return len(got) / len(runs)
+
+    fifth = max(solved_within_budget(m) for m in robots.LWPR_METHODS) > 0.5
+    published = claims.robots_claim(committed, load_records("growing"))
+    total = sum(passed) + fifth
+    assert published["verdict"] == {5: "holds", 0: "does not hold"}.get(total, "holds in part")
+    assert published["condition"].endswith(f"{total} of 5 pass") and claims.GROWING_RULE_FIXED in published["condition"]
+    ledger_row = next(r for r in claims.ledger() if r["claim"] == published["claim"])
+    assert ledger_row == published
 
 
 def test_the_d_sweep_shares_its_data_with_the_main_grid(committed):

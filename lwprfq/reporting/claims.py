@@ -337,6 +337,11 @@ def robots_claim(records, growing=()) -> dict:
                 "(the conclusion's outlook)", ours_text, _by_count(sum(checks), len(checks)), cond, evidence)
 
 
+#: when test (5) of :func:`robots_claim` was fixed: with its records in view, which a rule should never be
+GROWING_RULE_FIXED = ("a rule written after the records it judges: commit 21d845d, its subject, method and threshold "
+                      "chosen with them in view")
+
+
 def growing_check(records):
     """Test (5) of :func:`robots_claim`: ``(passes, ours text, condition text)``, or None without records."""
     pend = [r for r in records if r["setting"]["problem"] == "pendulum" and r["setting"]["method"] in LWPR_METHODS]
@@ -357,7 +362,7 @@ def growing_check(records):
             f"episode within {GROWING_BUDGET['pendulum']:,} transitions{median}")
     passes = 2 * len(got) > n
     return passes, ours, (f"growing batch, {best} with {k} noise inputs solved in {len(got)} of {n} runs: "
-                          f"{'more' if passes else 'not more'} than half")
+                          f"{'more' if passes else 'not more'} than half [{GROWING_RULE_FIXED}]")
 
 
 def ledger(results_dir=None) -> list[dict]:

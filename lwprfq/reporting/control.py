@@ -106,6 +106,51 @@ def growing_rows(records) -> list[dict]:
     return sorted(rows, key=lambda r: (_problem_order(r["problem"], r["n_noise"]), METHOD_ORDER[r["method"]]))
 
 
+def nfq_failures(records, size: int) -> dict:
+    """Of Riedmiller's protocol at ``size`` episodes: the repetitions that failed, and the share of the test
+    episodes each of them balanced (the mean over all repetitions is the table's ``balanced_share``).
+
+    Examples
+    --------
+    >>> runs = [{"setting": {"n_trajectories": 200}, "result": {"success": s, "balanced": b}}
+    ...         for s, b in ((True, 1.0), (False, 0.0), (False, 0.1))]
+    >>> nfq_failures(runs, 200)["failed_balanced"], round(nfq_failures(runs, 200)["failed_mean_balanced"], 3)
+    ([0.0, 0.1], 0.05)
+    """
+    runs = [r for r in records if r["setting"]["n_trajectories"] == size]
+    failed = sorted(r["result"]["balanced"] for r in runs if not r["result"]["success"])
+    return {"size": size, "repetitions": len(runs), "failed": len(failed),
+            "failed_mean_balanced": float(np.mean(failed)) if failed else None,
+            "failed_balanced": failed, "all_mean_balanced": float(np.mean([r["result"]["balanced"] for r in runs]))}
+
+
+def run_rounds(records, method: str, problem: str, n_noise: int = 0, last: int = 3) -> list[dict]:
+    """Per growing-batch run of one method on one problem: where it first balanced every evaluation episode, the
+    rounds after that in which it balanced less (``dips``: their balancing times), and its ``last`` rounds' balancing
+    times -- what a reading says of how a run ends.
+
+    Examples
+    --------
+    >>> rounds = [{"n_transitions": n, "mean_length": m, "success": float(m == 1000)}
+    ...           for n, m in ((100, 40), (200, 1000), (300, 536), (400, 1000))]
+    >>> record = {"setting": {"method": "online", "problem": "pendulum", "n_noise": 0}, "run": 0,
+    ...           "result": {"rounds": rounds, "first_success": 200}}
+    >>> row = run_rounds([record], "online", "pendulum")[0]
+    >>> row["solved_at"], row["dips"], row["last_rounds"]
+    (200, [536.0], [1000.0, 536.0, 1000.0])
+    """
+    rows = []
+    for r in records:
+        s = r["setting"]
+        if (s["method"], s["problem"], s["n_noise"]) != (method, problem, n_noise):
+            continue
+        lengths = [float(x["mean_length"]) for x in r["result"]["rounds"]]
+        first = next((i for i, x in enumerate(r["result"]["rounds"]) if x["success"] >= 1.0), None)
+        dips = [] if first is None else [v for v in lengths[first + 1:] if v < GROWING_STEPS[problem]]
+        rows.append({"run": r["run"], "solved_at": solved_at(r), "dips": dips, "last_rounds": lengths[-last:]})
+    return sorted(rows, key=lambda row: row["run"])
+
+
 def _problem_order(problem: str, n_noise: int) -> tuple:
     """The problems in :data:`~lwprfq.experiments.control.GROWING_PROBLEMS`' order (any other after them)."""
     known = (problem, n_noise) in GROWING_PROBLEMS
