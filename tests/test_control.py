@@ -129,7 +129,6 @@ def test_paired_rows_measure_settings_together_a_row_per_combination():
 
 
 def test_each_measured_choice_starts_from_the_random_episodes_of_the_grids_run_of_its_method():
-    pytest.importorskip("mujoco")
     from lwprfq.experiments import experiment_groups
 
     grid = {(t.setting, t.run): t.seed().spawn_key for g in experiment_groups("growing") for t in g.tasks()}

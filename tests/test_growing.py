@@ -58,6 +58,27 @@ def test_growing_batch_appends_the_policys_episodes_and_refits():
     assert run.data.metadata["n_trajectories"] == 10 and "growing batch" in run.data.metadata["policy"]
 
 
+def test_each_round_gathers_with_the_previous_rounds_greedy_policy_and_fits_on_everything_so_far():
+    fits = []  # (the transitions a fit was given, the fitted learner), round by round
+
+    class Recording(FittedQ):
+        def fit(self, transitions, callback=None, q_init=None):
+            fits.append((transitions, self))
+            return super().fit(transitions, callback, q_init)
+
+    run = growing_batch("CartPole-v1", lambda data: Recording(LWPRRegressor(d=1.0), max_iterations=5),
+                        initial_episodes=4, episodes_per_round=3, max_rounds=3, eval_episodes=2, epsilon=0.0, seed=0)
+    assert len(fits) == len(run.rounds) == 3
+    sizes = [r["n_transitions"] for r in run.rounds]
+    for (data, _), n in zip(fits, sizes):  # every fit is on all the data gathered so far, in order
+        assert len(data) == n and data == run.data[:n]
+    for (_, previous), start, stop in zip(fits, sizes, sizes[1:]):
+        new = run.data[start:stop]  # a round's episodes: the previous round's greedy actions (no exploration here)
+        np.testing.assert_array_equal(new.actions, previous.greedy_action(new.states))
+    first = run.data[:sizes[0]]  # and the random episodes are not what the first learner would do
+    assert not np.array_equal(first.actions, fits[0][1].greedy_action(first.states))
+
+
 def test_growing_batch_is_reproducible_and_stops_at_its_budget():
     a, b = _run(3), _run(3)
     assert a.rounds == b.rounds and a.data == b.data

@@ -1,16 +1,14 @@
 """The gymnasium bridge: registered environments, the data adapter, the evaluation."""
 
+import gymnasium
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
-gymnasium = pytest.importorskip("gymnasium")
-
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-
-from lwprfq import FittedQ, LWPRRegressor, MountainCar  # noqa: E402
-from lwprfq.envs import InvertedPendulum  # noqa: E402
-from lwprfq.envs.gym import check_spaces  # noqa: E402
-from lwprfq.fitted_q.rollouts import evaluate_policy, random_transitions  # noqa: E402
+from lwprfq import FittedQ, LWPRRegressor, MountainCar
+from lwprfq.envs import InvertedPendulum
+from lwprfq.envs.gym import check_spaces
+from lwprfq.fitted_q.rollouts import evaluate_policy, random_transitions
 
 IDS = [("lwprfq/MountainCar-v0", {}), ("lwprfq/InvertedPendulum-v0", {}),
        ("lwprfq/NoisyPendulum-v0", {"k": 0}), ("lwprfq/NoisyPendulum-v0", {"k": 3})]

@@ -169,15 +169,26 @@ def layer(module: str) -> int:
     return LAYERS.index(module.split(".")[1])
 
 
-def imports_of(path: Path) -> set[str]:
-    """The lwprfq modules that ``path`` imports, anywhere in it (inside functions too)."""
+def lazy_exports() -> dict[str, str]:
+    """``name -> module`` of the names ``lwprfq`` re-exports lazily (its ``__getattr__``)."""
+    tree = ast.parse((PACKAGE / "__init__.py").read_text())
+    table = next(node.value for node in tree.body if isinstance(node, ast.Assign)
+                 and any(getattr(t, "id", None) == "_EXPORTS" for t in node.targets))
+    return {name: f"lwprfq.{module}" for name, module in ast.literal_eval(table).items()}
+
+
+def imports_of(path: Path, source: str | None = None) -> set[str]:
+    """The lwprfq modules that ``path`` imports, anywhere in it (inside functions too); ``from lwprfq import X``
+    counts as an import of the module that defines ``X`` (the package's lazy re-export hides it)."""
     me = module_name(path)
     here = me if path.name == "__init__.py" else me.rpartition(".")[0]
+    lazy = lazy_exports() if me != "lwprfq" else {}
     found = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in ast.walk(ast.parse(path.read_text() if source is None else source)):
         if isinstance(node, ast.ImportFrom):
             target = import_target(node, here)
-            found |= {f"{target}.{a.name}" if is_module(f"{target}.{a.name}") else target for a in node.names}
+            found |= {lazy[a.name] if target == "lwprfq" and a.name in lazy
+                      else f"{target}.{a.name}" if is_module(f"{target}.{a.name}") else target for a in node.names}
         elif isinstance(node, ast.Import):
             found |= {alias.name for alias in node.names}
     return {m for m in found if m.split(".")[0] == "lwprfq"} - {me}
@@ -226,6 +237,11 @@ def test_no_two_modules_import_each_other():
 
 
 def test_the_layer_and_cycle_checks_catch_what_they_should():
+    # a lower layer reaching an upper one through the package's lazy re-exports is an import of that upper module
+    lwpr_model = PACKAGE / "lwpr" / "model.py"
+    through_package = imports_of(lwpr_model, "from lwprfq import FittedQ\nfrom .. import LWPR\n")
+    assert through_package == {"lwprfq.fitted_q", "lwprfq.lwpr"}
+    assert any(layer(t) > layer("lwprfq.lwpr.model") for t in through_package)
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert cycles({"a": {"b"}, "b": set()}) == []
     assert layer("lwprfq.lwpr.model") < layer("lwprfq.fitted_q.iteration") < layer("lwprfq.reporting.stats")

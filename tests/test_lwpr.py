@@ -525,7 +525,7 @@ def test_get_params_returns_what_was_given():
 
 
 def test_scikit_learn_check_estimator():
-    sklearn = pytest.importorskip("sklearn")
+    import sklearn
     from sklearn.base import clone
     from sklearn.utils.estimator_checks import check_estimator
 

@@ -2,25 +2,24 @@
 
 import warnings
 
+import gymnasium
 import numpy as np
 import pytest
 
-gymnasium = pytest.importorskip("gymnasium")
-
-from lwprfq import (  # noqa: E402
+from lwprfq import (
     LWPR,
     FittedQ,
     InvertedPendulum,
     LWPRRegressor,
     OnlineFittedQ,
     Transitions,
-    random_trajectories,  # noqa: E402
+    random_trajectories,
 )
-from lwprfq.envs.gym import check_spaces  # noqa: E402
-from lwprfq.fitted_q.heuristics import SectionVI, global_init_D  # noqa: E402
-from lwprfq.fitted_q.iteration import q_bounds  # noqa: E402
-from lwprfq.fitted_q.rollouts import evaluate_policy  # noqa: E402
-from lwprfq.utils.exceptions import QRangeWarning  # noqa: E402
+from lwprfq.envs.gym import check_spaces
+from lwprfq.fitted_q.heuristics import SectionVI, global_init_D
+from lwprfq.fitted_q.iteration import q_bounds
+from lwprfq.fitted_q.rollouts import evaluate_policy
+from lwprfq.utils.exceptions import QRangeWarning
 
 
 @pytest.fixture(scope="module")

@@ -192,4 +192,11 @@ def test_a_check_that_finds_a_difference_names_the_versions_not_the_records(tmp_
     (line,) = [line for line in report.lines() if "versions not those" in line]
     assert f"numpy {numpy.__version__} here, 0.0.1 for the records" in line and "scipy" in line
     assert str(tmp_path / "data" / "constraints.txt") in line
-    assert records.recorded_versions(records.CONSTRAINTS)["numpy"] == numpy.__version__  # the lock is this venv's
+    assert "numba" in line and "not in the records' constraints" in line  # a package the file does not pin is named
+
+
+def test_the_lock_pins_every_package_a_record_depends_on_at_the_running_version():
+    # the lock is this venv's (the test command installs with it): every package whose version can move a record
+    locked = records.recorded_versions(records.CONSTRAINTS)
+    assert set(records.RESULT_PACKAGES) <= set(locked), set(records.RESULT_PACKAGES) - set(locked)
+    assert records.version_differences(locked) == []

@@ -2,22 +2,20 @@
 
 import json
 
+import gymnasium
+import mujoco  # noqa: F401  (the mujoco extra, a test dependency: a missing one fails here)
 import numpy as np
 import pytest
+from gymnasium import spaces
+from gymnasium.utils.env_checker import check_env
 from scipy import stats
 
-gymnasium = pytest.importorskip("gymnasium")
-pytest.importorskip("mujoco")
-
-from gymnasium import spaces  # noqa: E402
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-
-from lwprfq.envs.wrappers import DiscreteActions, NoiseInputs, make_robot  # noqa: E402
-from lwprfq.experiments import control, robots, runner  # noqa: E402
-from lwprfq.experiments.records import DEFAULT_RESULTS, load_records  # noqa: E402
-from lwprfq.fitted_q.rollouts import evaluate_policy, random_transitions  # noqa: E402
-from lwprfq.reporting import claims  # noqa: E402
-from lwprfq.reporting import robots as report  # noqa: E402
+from lwprfq.envs.wrappers import DiscreteActions, NoiseInputs, make_robot
+from lwprfq.experiments import control, robots, runner
+from lwprfq.experiments.records import DEFAULT_RESULTS, load_records
+from lwprfq.fitted_q.rollouts import evaluate_policy, random_transitions
+from lwprfq.reporting import claims
+from lwprfq.reporting import robots as report
 
 PENDULUM = "InvertedPendulum-v5"
 

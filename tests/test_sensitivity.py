@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from lwprfq.experiments import paper, sensitivity
 from lwprfq.experiments.records import DEFAULT_RESULTS, load_records
@@ -58,7 +57,6 @@ def test_convergence_curve_runs_all_iterations(monkeypatch):
 
 
 def test_acrobot_experiment_records_its_diagnostics(tmp_path, monkeypatch):
-    pytest.importorskip("gymnasium")
     from lwprfq.experiments import beyond
 
     monkeypatch.setattr(beyond, "ACROBOT_EPISODES", 4)

@@ -128,7 +128,8 @@ def recorded_versions(path) -> dict[str, str]:
 
 
 def version_differences(recorded: dict[str, str], packages=RESULT_PACKAGES) -> list[str]:
-    """``"numpy 2.2.6 here, 2.4.6 for the records"`` for each of ``packages`` whose running version differs."""
+    """``"numpy 2.2.6 here, 2.4.6 for the records"`` for each of ``packages`` whose running version differs, and
+    ``"... not in the records' constraints"`` for one the constraints do not pin (it is never compared otherwise)."""
     from importlib.metadata import PackageNotFoundError, version
 
     out = []
@@ -137,6 +138,8 @@ def version_differences(recorded: dict[str, str], packages=RESULT_PACKAGES) -> l
             running = version(name)
         except PackageNotFoundError:
             running = "not installed"
-        if name in recorded and running != recorded[name]:
+        if name not in recorded:
+            out.append(f"{name} {running} here, not in the records' constraints")
+        elif running != recorded[name]:
             out.append(f"{name} {running} here, {recorded[name]} for the records")
     return out
