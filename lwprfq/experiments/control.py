@@ -155,11 +155,16 @@ def solved_at(record: dict) -> int | None:
     return first if first is not None and first <= GROWING_BUDGET[record["setting"]["problem"]] else None
 
 
+#: how NFQ scales its targets in the growing batch (:func:`growing_learner`): on Table I's pendulum into the range its
+#: rewards bound Q to; on a robot, whose rewards bound no range, by each fit's own targets (``NFQ(y_range=None)``)
+GROWING_NFQ_Y_RANGE = {"table1": list(NFQ_Y_RANGE), "robots": "each fit's range of targets"}
+
+
 def growing_protocol() -> dict:
     return {"budget": GROWING_BUDGET, "initial": GROWING_INITIAL, "per_round": GROWING_PER_ROUND,
             "epsilon": GROWING_EPSILON, "min_growth": GROWING_MIN_GROWTH, "iterations": GROWING_ITERATIONS,
-            "nfq_iterations": NFQ_ITERATIONS, "nfq": nfq_network(), "robots": robots.robots_protocol(),
-            "table1": paper.table1_protocol()}
+            "nfq_iterations": NFQ_ITERATIONS, "nfq": {**nfq_network(), "y_range": GROWING_NFQ_Y_RANGE},
+            "robots": robots.robots_protocol(), "table1": paper.table1_protocol()}
 
 
 def growing_env(problem: str, n_noise: int):
@@ -176,7 +181,7 @@ def growing_learner(method: str, problem: str, data, rng: np.random.Generator, g
 
     gamma = gamma if gamma is not None else (robots.GAMMA if problem != "table1" else paper.GAMMA)
     if method == "nfq":
-        y_range = NFQ_Y_RANGE if problem == "table1" else None  # the robots' rewards: each fit's range
+        y_range = NFQ_Y_RANGE if problem == "table1" else None  # GROWING_NFQ_Y_RANGE says so in the records
         return make_nfq(rng, NFQ_ITERATIONS, y_range, gamma)
     if method in paper.TABLE1_VARIANTS:
         d = d if d is not None else paper.TABLE1_D if problem == "table1" else robots.ROBOT_D
