@@ -274,3 +274,17 @@ def _synthetic(lwpr_time, trees_time, real_share, noise_cost=0.0):
 def test_the_robots_verdict_follows_its_four_tests(lwpr_time, trees_time, real_share, noise_cost, verdict):
     row = claims.robots_claim(_synthetic(lwpr_time, trees_time, real_share, noise_cost))
     assert row["verdict"] == verdict, row["condition"]
+
+
+def test_a_robot_can_take_other_levels_and_mujocos_state_as_its_inputs():
+    from lwprfq.envs.wrappers import StateInputs
+
+    env = control.growing_env("double_pendulum", 0, (-1.0, -0.5, 0.0, 0.5, 1.0), state=True)()
+    obs, _ = env.reset(seed=0)
+    assert env.action_space == spaces.Discrete(5) and obs.shape == (6,) == env.observation_space.shape
+    obs, *_ = env.step(4)
+    data = env.unwrapped.data
+    np.testing.assert_array_equal(obs, np.concatenate([data.qpos, data.qvel]))
+    assert control.growing_env("double_pendulum", 0)().observation_space.shape == (9,)  # the default: unchanged
+    with pytest.raises(ValueError, match="MuJoCo environment"):
+        StateInputs(gymnasium.make("CartPole-v1"))

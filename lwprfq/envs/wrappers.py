@@ -6,6 +6,9 @@
 - :class:`NoiseInputs`: k irrelevant observations appended, uniform in
   [-1, 1] and redrawn every step -- the paper's noise problems of Table II,
   put beside a robot's own inputs.
+- :class:`StateInputs`: MuJoCo's state (``qpos``, ``qvel``) in place of the
+  observation: the angles themselves where the double pendulum shows their
+  sines and cosines, and no constraint force.
 
 :func:`make_robot` builds both around a registered environment, e.g.
 ``make_robot("InvertedPendulum-v5", (-3, 0, 3), n_noise=2)``.
@@ -28,7 +31,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without gymnasiu
 
 from ..utils.validation import check_number
 
-__all__ = ["DiscreteActions", "NoiseInputs", "make_robot"]
+__all__ = ["DiscreteActions", "NoiseInputs", "StateInputs", "make_robot"]
 
 
 class DiscreteActions(gymnasium.ActionWrapper, gymnasium.utils.RecordConstructorArgs):
@@ -119,8 +122,43 @@ class NoiseInputs(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstructo
         return np.concatenate([observation, noise.astype(observation.dtype)])
 
 
-def make_robot(env_id: str, levels, n_noise: int = 0, **kwargs):
-    """``gymnasium.make(env_id, **kwargs)`` with discrete ``levels`` of its force and ``n_noise`` noise inputs.
+class StateInputs(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstructorArgs):
+    """MuJoCo's state, ``(qpos, qvel)``, as the observation of a MuJoCo environment.
+
+    ``InvertedDoublePendulum-v5`` shows the cart's position, the sines and
+    cosines of its two angles, the velocities clipped to [-10, 10] and a
+    constraint force (9 inputs); its state is the position, the two angles
+    and the three velocities (6).  On ``InvertedPendulum-v5`` the two are
+    the same.  The reward and the episode's end are the environment's own.
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> from lwprfq.envs.wrappers import StateInputs
+    >>> env = StateInputs(gymnasium.make("InvertedDoublePendulum-v5"))
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, env.observation_space.shape
+    ((6,), (6,))
+    """
+
+    def __init__(self, env):
+        gymnasium.utils.RecordConstructorArgs.__init__(self)
+        gymnasium.ObservationWrapper.__init__(self, env)
+        data = getattr(env.unwrapped, "data", None)
+        if data is None or not hasattr(data, "qpos"):
+            raise ValueError(f"StateInputs needs a MuJoCo environment (one whose unwrapped env has data.qpos), "
+                             f"got {env.unwrapped}")
+        n = data.qpos.size + data.qvel.size
+        self.observation_space = spaces.Box(-np.inf, np.inf, (n,), dtype=np.float64)
+
+    def observation(self, observation):
+        data = self.env.unwrapped.data
+        return np.concatenate([data.qpos, data.qvel])
+
+
+def make_robot(env_id: str, levels, n_noise: int = 0, state: bool = False, **kwargs):
+    """``gymnasium.make(env_id, **kwargs)`` with discrete ``levels`` of its force and ``n_noise`` noise inputs
+    (with ``state``, MuJoCo's state in place of the observation: :class:`StateInputs`).
 
     The environment keeps its own time limit and reward; a factory for
     :func:`lwprfq.fitted_q.rollouts.evaluate_policy` is ``functools.partial(make_robot,
@@ -137,4 +175,5 @@ def make_robot(env_id: str, levels, n_noise: int = 0, **kwargs):
     >>> env.observation_space.shape, env.action_space
     ((5,), Discrete(3))
     """
-    return NoiseInputs(DiscreteActions(gymnasium.make(env_id, **kwargs), levels), n_noise)
+    env = gymnasium.make(env_id, **kwargs)
+    return NoiseInputs(DiscreteActions(StateInputs(env) if state else env, levels), n_noise)

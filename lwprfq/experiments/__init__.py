@@ -33,7 +33,8 @@ GYMNASIUM_EXPERIMENTS = {"acrobot": beyond.acrobot, "mountain_car_versions": bey
 MUJOCO_EXPERIMENTS = {"robots": robots.robots, "robots_d": robots.robots_d, "robots_heuristic": robots.robots_heuristic,
                       "growing": control.growing, "growing_choices": control.growing_choices,
                       "growing_heuristic": control.growing_heuristic,
-                      "controllability": controllability.controllability}
+                      "controllability": controllability.controllability,
+                      "second_robot_probes": control.second_robot_probes}
 if find_spec("gymnasium") is not None:
     EXPERIMENTS |= GYMNASIUM_EXPERIMENTS
     if find_spec("mujoco") is not None:

@@ -27,6 +27,7 @@ from ..fitted_q.evaluation import average_length
 from ..fitted_q.iteration import FittedQ
 from ..fitted_q.transitions import random_trajectories
 from . import paper, robots
+from .controllability import SECOND_ROBOT_SET, SECOND_ROBOT_TARGET, action_set
 from .runner import Group, Prefix, experiment
 
 #: Riedmiller (2005), Table 1: successful repetitions of 50 after this many random episodes
@@ -167,9 +168,13 @@ def growing_protocol() -> dict:
             "robots": robots.robots_protocol(), "table1": paper.table1_protocol()}
 
 
-def growing_env(problem: str, n_noise: int):
-    """The problem's gymnasium environment (a factory for the robots, an id for Table I's pendulum)."""
-    return "lwprfq/InvertedPendulum-v0" if problem == "table1" else robots.robot_env(problem, n_noise)
+def growing_env(problem: str, n_noise: int, levels=None, state: bool = False):
+    """The problem's gymnasium environment (a factory for the robots, an id for Table I's pendulum); a robot's force
+    ``levels`` (default its :data:`~lwprfq.experiments.robots.LEVELS`) and, with ``state``, MuJoCo's state as
+    its inputs."""
+    if problem == "table1":
+        return "lwprfq/InvertedPendulum-v0"
+    return robots.robot_env(problem, n_noise, levels, state)
 
 
 def growing_learner(method: str, problem: str, data, rng: np.random.Generator, gamma: float | None = None,
@@ -200,7 +205,10 @@ def run_growing(setting: dict, rng: np.random.Generator, steps: int | None = Non
     ``epsilon``, ``per_round``, ``gamma``, ``iterations`` and ``refit`` in
     the setting override the protocol's (the measurements of
     :func:`growing_choices`); ``d`` and ``factor`` size LWPR's fields
-    (:func:`growing_heuristic`).  With ``steps``, the run stops after that
+    (:func:`growing_heuristic`); ``levels`` (an action set of
+    :mod:`~lwprfq.experiments.controllability`), ``inputs="state"`` and
+    ``budget`` change a robot's force levels, its inputs and the
+    transitions a run may gather (:func:`second_robot_probes`).  With ``steps``, the run stops after that
     many rounds (each drawn as in the whole run: the quick tier's check by
     prefix, :data:`GROWING_PREFIX`).
     """
@@ -214,11 +222,14 @@ def run_growing(setting: dict, rng: np.random.Generator, steps: int | None = Non
         return {"n_rfs": paper.n_rfs(learner), "uncovered": robots.uncovered_share(learner, visited)}
 
     overrides = {k: setting[k] for k in ("gamma", "d", "factor", "iterations") if k in setting}
-    run = growing_batch(growing_env(problem, setting["n_noise"]),
+    levels = action_set(problem, setting["levels"]) if "levels" in setting else None
+    env = growing_env(problem, setting["n_noise"], levels, setting.get("inputs") == "state")
+    run = growing_batch(env,
                         lambda data: growing_learner(method, problem, data, rng, **overrides),
                         initial_episodes=GROWING_INITIAL,
                         episodes_per_round=setting.get("per_round", GROWING_PER_ROUND),
-                        max_transitions=GROWING_BUDGET[problem], epsilon=setting.get("epsilon", GROWING_EPSILON),
+                        max_transitions=setting.get("budget", GROWING_BUDGET[problem]),
+                        epsilon=setting.get("epsilon", GROWING_EPSILON),
                         min_growth=GROWING_MIN_GROWTH, refit=setting.get("refit", GROWING_REFIT),
                         success="survived", measure=measure, seed=rng, max_rounds=steps)
     return {"rounds": run.rounds, "first_success": run.first_success(), "n_transitions": len(run.data)}
@@ -297,3 +308,21 @@ def growing_choices(n_runs=GROWING_RUNS):
     # method's growing batch is the grid's (a tree run costs minutes), only the setting's code path is new
     return [Group("growing_choices", run_growing, settings, n_runs, same_as_grid, growing_protocol(), kinds=(),
                   prefix=GROWING_PREFIX)]
+
+
+#: [choice] what holds LWPR back on the double pendulum, tried on a few runs of the online variant (the one that
+#: balanced the first robot) at the levels chosen by the reference controller, up to the target's transitions, before
+#: any grid is computed there: (inputs, d) -- the observation or MuJoCo's state, the robots' d = 1 or d = 5 (D = d I is
+#: a field's precision: fields sqrt(5) = 2.2 times narrower)
+SECOND_ROBOT_PROBES = (("observation", 1.0), ("state", 1.0), ("observation", 5.0), ("state", 5.0))
+SECOND_ROBOT_PROBE_RUNS = 2  # [choice] a probe, not a measurement of a method
+
+
+@experiment
+def second_robot_probes(probes=SECOND_ROBOT_PROBES, n_runs=SECOND_ROBOT_PROBE_RUNS):
+    """The growing batch of the online variant on the double pendulum at the chosen levels, per (inputs, d)."""
+    settings = tuple({"method": SECOND_ROBOT_TARGET["method"], "problem": "double_pendulum", "n_noise": 0,
+                      "levels": SECOND_ROBOT_SET, "inputs": inputs, "d": d,
+                      "budget": SECOND_ROBOT_TARGET["transitions"]} for inputs, d in probes)
+    return [Group("second_robot_probes", run_growing, settings, n_runs, same_as_grid, growing_protocol(),
+                  kinds=("inputs",), prefix=GROWING_PREFIX)]

@@ -67,13 +67,17 @@ def robots_protocol() -> dict:
             "penalty": PENALTY, "episodes": EVAL_EPISODES, "lspi_features": LSPI_FEATURES}
 
 
-def robot_env(robot: str, n_noise: int = 0):
-    """A factory of the robot's environment with its levels and ``n_noise`` noise inputs."""
+def robot_env(robot: str, n_noise: int = 0, levels=None, state: bool = False):
+    """A factory of the robot's environment with its levels (or ``levels``), ``n_noise`` noise inputs, and with
+    ``state`` MuJoCo's state as its observation."""
     from ..envs.wrappers import make_robot
 
     if robot not in ROBOTS:
         raise ValueError(f"unknown robot {robot!r}; choose from {tuple(ROBOTS)}")
-    return functools.partial(make_robot, ROBOTS[robot], LEVELS[robot], n_noise)
+    levels = LEVELS[robot] if levels is None else levels
+    if state:
+        return functools.partial(make_robot, ROBOTS[robot], levels, n_noise, True)
+    return functools.partial(make_robot, ROBOTS[robot], levels, n_noise)
 
 
 def lspi_features(states: np.ndarray):

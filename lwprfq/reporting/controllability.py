@@ -56,3 +56,37 @@ def controllability_reading(rows) -> str:
                    + (f"the fewest even levels that balance every start: {enough} ({mine[enough]['levels']})"
                       if enough else "no even set of up to nine levels balances every start"))
     return "\n".join(out)
+
+
+def probe_rows(records) -> list[dict]:
+    """Per probe of the double pendulum's growing batch (inputs, d): the runs, their best and last rounds'
+    balancing time, the transitions gathered, and the reference controller's balancing time at the same levels as
+    the ceiling (``LIMIT`` steps: it balances every start there).
+
+    Examples
+    --------
+    >>> rounds = [{"mean_length": m, "n_transitions": n} for m, n in ((8, 100), (14, 900), (12, 2000))]
+    >>> record = {"setting": {"inputs": "state", "d": 1.0, "levels": "5"}, "meta": {"seconds": 9.0},
+    ...           "result": {"rounds": rounds, "first_success": None, "n_transitions": 2000}}
+    >>> row = probe_rows([record])[0]
+    >>> row["best_balancing_time"], row["final_balancing_time"], row["transitions"], row["solved"]
+    (14.0, 12.0, 2000.0, '0/1')
+    """
+    groups = {}
+    for r in records:
+        s = r["setting"]
+        groups.setdefault((s["inputs"], s["d"], s["levels"]), []).append(r)
+    rows = []
+    for (inputs, d, levels), runs in sorted(groups.items()):
+        best = [max(x["mean_length"] for x in r["result"]["rounds"]) for r in runs]
+        last = [r["result"]["rounds"][-1]["mean_length"] for r in runs]
+        solved = sum(r["result"]["first_success"] is not None for r in runs)
+        final = [r["result"]["rounds"][-1] for r in runs]
+        rows.append({"inputs": inputs, "d": d, "levels": levels, "runs": len(runs), "solved": f"{solved}/{len(runs)}",
+                     "best_balancing_time": float(np.mean(best)), "final_balancing_time": float(np.mean(last)),
+                     "transitions": float(np.mean([r["result"]["n_transitions"] for r in runs])),
+                     "final_fields": float(np.mean([sum(x.get("n_rfs", [np.nan])) for x in final])),
+                     "final_uncovered": float(np.mean([x.get("uncovered", np.nan) for x in final])),
+                     "reference_controller": LIMIT,
+                     "seconds_per_run": float(np.mean([r["meta"]["seconds"] for r in runs]))})
+    return rows

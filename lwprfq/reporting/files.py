@@ -14,7 +14,7 @@ from . import baselines, control, paper, relevance, robots, sensitivity
 from .beyond import acrobot_rows, mountain_car_versions_rows
 from .claims import ledger
 from .common import csv_text, markdown, use_style
-from .controllability import controllability_rows
+from .controllability import controllability_rows, probe_rows
 
 
 def cached_loader(results_dir):
@@ -66,6 +66,8 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
     control.write_control(load, save_table, save_figure)
     if load("controllability"):
         save_table("controllability", controllability_rows(load("controllability")))
+    if load("second_robot_probes"):
+        save_table("second_robot_probes", probe_rows(load("second_robot_probes")))
     _write_mountain_car_figures(results_dir, save_table, save_figure)
     return written
 
