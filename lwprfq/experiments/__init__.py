@@ -25,6 +25,7 @@ EXPERIMENTS = {
     "sensitivity_table2": sensitivity.table2_sensitivity,
     "nfq_table1": control.nfq_table1,
     "nfq_choices": control.nfq_choices,
+    "nfq_iterations": control.nfq_iterations,
     "table1_nfq": control.table1_nfq,
 }
 #: experiments that need gymnasium (a dependency; absent only from an install without its dependencies)

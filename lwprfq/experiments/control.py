@@ -109,6 +109,25 @@ def nfq_choices(sizes=(50, 200), iterations=(10, 20, 50), n_runs=10):
     return [Group("nfq_choices", run_nfq_choices, settings, n_runs, protocol=protocol)]
 
 
+#: [choice] the row of Riedmiller's Table 1 where ours differs from his (200 episodes: 42 of 50 against 50 of 50), rerun
+#: at 50 NFQ iterations on the same data as the committed 20-iteration repetitions: whether the iteration count is
+#: what differs (nfq_choices found 10 of 10 at 50 against 8 of 10 at 20 there, too few to tell)
+NFQ_ITERATIONS_CHECK = {"sizes": (200,), "iterations": 50}
+
+
+def _nfq_table1_seed(setting):
+    return "nfq_table1", {"n_trajectories": setting["n_trajectories"]}
+
+
+@experiment
+def nfq_iterations(sizes=NFQ_ITERATIONS_CHECK["sizes"], iterations=NFQ_ITERATIONS_CHECK["iterations"],
+                   n_runs=NFQ_RUNS):
+    """Riedmiller's Table 1 at other NFQ iterations, each repetition on the data of :func:`nfq_table1`'s (paired)."""
+    settings = tuple({"n_trajectories": n, "iterations": iterations, "warm_start": False} for n in sizes)
+    protocol = {k: v for k, v in nfq_protocol().items() if k != "iterations"}
+    return [Group("nfq_iterations", run_nfq_choices, settings, n_runs, _nfq_table1_seed, protocol)]
+
+
 @experiment
 def table1_nfq(sizes=paper.TABLE1_SIZES, n_runs=paper.TABLE1_RUNS):
     """NFQ on Table I's data and stopping rule, beside :func:`~lwprfq.experiments.paper.table1`."""

@@ -65,6 +65,38 @@ def nfq_choice_rows(records) -> list[dict]:
     return rows
 
 
+def nfq_iteration_rows(table1, others, paper: dict, paper_runs: int = 50) -> list[dict]:
+    """Riedmiller's Table 1 at other NFQ iterations beside the committed 20, repetition by repetition on the same
+    data: successes, Fisher's p against his count, and the exact McNemar test of the pairs (the two-sided binomial
+    test of the repetitions that succeed at one count and fail at the other, scipy.stats.binomtest).
+
+    Examples
+    --------
+    >>> rec = lambda n, run, ok: {"setting": {"n_trajectories": n}, "run": run, "result": {"success": ok}}
+    >>> table1 = [rec(200, i, i < 8) for i in range(10)]
+    >>> more = [{**rec(200, i, True), "setting": {"n_trajectories": 200, "iterations": 50}} for i in range(10)]
+    >>> row = nfq_iteration_rows(table1, more, {200: 10}, paper_runs=10)[0]
+    >>> row["successes_20"], row["successes_50"], row["only_50"], row["only_20"], round(row["mcnemar_p"], 2)
+    ('8/10', '10/10', 2, 0, 0.5)
+    """
+    from scipy import stats
+
+    rows = []
+    for (size, iterations), runs in sorted(group_by(others, ("n_trajectories", "iterations")).items()):
+        base = {r["run"]: bool(r["result"]["success"]) for r in table1 if r["setting"]["n_trajectories"] == size}
+        new = {r["run"]: bool(r["result"]["success"]) for r in runs}
+        pairs = [(base[k], new[k]) for k in sorted(new) if k in base]
+        only_new, only_base = sum(b and not a for a, b in pairs), sum(a and not b for a, b in pairs)
+        won = sum(new.values())
+        discordant = only_new + only_base
+        p = float(stats.binomtest(only_new, discordant).pvalue) if discordant else 1.0
+        rows.append({"n_episodes": size, "successes_20": f"{sum(a for a, _ in pairs)}/{len(pairs)}",
+                     f"successes_{iterations}": f"{won}/{len(new)}", "riedmiller": f"{paper[size]}/{paper_runs}",
+                     f"fisher_p_{iterations}_vs_riedmiller": fisher_p(won, len(new), paper[size], paper_runs),
+                     f"only_{iterations}": only_new, "only_20": only_base, "mcnemar_p": p})
+    return rows
+
+
 def growing_curves(records, grid) -> dict:
     """Per (problem, n_noise, method): the balancing time of each run at the transitions of ``grid``.
 
@@ -261,6 +293,8 @@ def write_control(load, save_table, save_figure) -> None:
         save_table("nfq_table1", nfq_rows(load("nfq_table1"), NFQ_PAPER))
     if load("nfq_choices"):
         save_table("nfq_choices", nfq_choice_rows(load("nfq_choices")))
+    if load("nfq_table1") and load("nfq_iterations"):
+        save_table("nfq_iterations", nfq_iteration_rows(load("nfq_table1"), load("nfq_iterations"), NFQ_PAPER))
     grow = load("growing")
     if not grow:
         return
