@@ -38,6 +38,31 @@ if not os.environ.get("LWPRFQ_RESULTS"):
 os.environ.setdefault("LWPRFQ_REQUIRE_RECORDS", "1")
 
 
+def pytest_configure(config):
+    """Compile LWPR's kernels into numba's on-disk cache once, in the controlling process, before the workers start.
+
+    On a fresh clone the cache is empty, and every process that needs a kernel first (the two xdist workers, the
+    notebooks' kernels, the check tier's and the Dask cluster's workers) would compile it at the same time on the
+    same two cores; compiled here once (about 30 s), they all load it.
+    """
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+        _compile_kernels()
+
+
+def _compile_kernels():
+    import numpy as np
+
+    from lwprfq import LWPR, FittedQ, LWPRRegressor, MountainCar, OnlineFittedQ, random_trajectories
+
+    data = random_trajectories(MountainCar(), 5, 50, rng=np.random.default_rng(0))
+    for learner in (FittedQ(LWPRRegressor(d=25.0), max_iterations=2),
+                    FittedQ(LWPRRegressor(d=25.0, update_D=True, penalty=1e-4), max_iterations=2),
+                    OnlineFittedQ(LWPRRegressor(d=25.0), max_iterations=2)):
+        learner.fit(data)
+    X = np.random.default_rng(0).normal(size=(50, 2))
+    LWPR(2).fit(X, X[:, 0]).predict(X[:3])
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
     for item in items:
