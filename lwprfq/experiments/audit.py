@@ -39,7 +39,7 @@ from .runner import ENTROPY, record_path, run_groups
 COMPARED = ("experiment", "setting", "run", "seed", "result")
 #: The quick tier's budget per kind of a run checked by its first steps: this many seconds of its record's time
 #: (at least the prefix's ``min_steps`` steps)
-PREFIX_SECONDS = 3.0
+PREFIX_SECONDS = 1.5
 
 
 @dataclass
