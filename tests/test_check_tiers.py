@@ -232,7 +232,7 @@ def test_the_quick_tier_checks_a_long_run_by_its_first_steps_and_finds_a_change_
     runner.run_groups(stepped_groups(), committed, n_jobs=1, progress=False)
     (task, steps), = audit.quick_plan(stepped_groups(), committed, budget=1e-12).items()
     assert steps[0] == 2  # no step fits the budget: the prefix's least
-    assert audit.quick_plan(stepped_groups(), committed) == {task: None}  # every step fits the default budget: the whole run
+    assert audit.quick_plan(stepped_groups(), committed) == {task: None}  # all fit the default: whole
     quick = dict(n_jobs=1, progress=False, quick=True, prefix_seconds=1e-12)
     ok = audit.check(stepped_groups(), committed, scratch=tmp_path / "s1", **quick)
     assert ok.ok and ok.prefixes == {"toy": [(2, 5)]}
