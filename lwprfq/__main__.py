@@ -153,8 +153,6 @@ def _reproduce_problem(args, experiments) -> str | None:
         (args.check and (args.fresh or args.recompute_stale),
          "--check only reads --results; --fresh and --recompute-stale write there"),
         (args.scratch is not None and not args.check, "--scratch goes with --check"),
-        (args.scratch is not None and Path(args.scratch).exists() and not Path(args.scratch).is_dir(),
-         f"--scratch {args.scratch}: a file, not a folder"),
         (args.scratch is not None and Path(args.scratch).is_dir() and any(Path(args.scratch).iterdir()),
          f"--scratch {args.scratch}: give a new or empty folder (the check compares what it computes there)"),
         (args.dask is not None and find_spec("distributed") is None,

@@ -58,9 +58,13 @@ def action_set(robot: str, name: str):
     return tuple(float(v) for v in np.linspace(-bound, bound, int(name)))
 
 
+#: [choice] the LQR law's costs: Q = STATE_COST I over qpos and qvel, R = ACTION_COST
+STATE_COST, ACTION_COST = 1.0, 1.0
+
+
 def controllability_protocol() -> dict:
-    return {"envs": ROBOTS, "episodes": EPISODES, "bounds": FORCE_BOUND, "uneven": UNEVEN, "state_cost": 1.0,
-            "action_cost": 1.0, "robots_levels": LEVELS}
+    return {"envs": ROBOTS, "episodes": EPISODES, "bounds": FORCE_BOUND, "uneven": UNEVEN, "state_cost": STATE_COST,
+            "action_cost": ACTION_COST, "robots_levels": LEVELS}
 
 
 def run_controllability(setting: dict, rng: np.random.Generator, steps: int | None = None) -> dict:
@@ -72,7 +76,8 @@ def run_controllability(setting: dict, rng: np.random.Generator, steps: int | No
     from ..envs.lqr import LQRPolicy, run_episodes
 
     robot = setting["robot"]
-    policy = LQRPolicy(ROBOTS[robot], action_set(robot, setting["levels"]))
+    policy = LQRPolicy(ROBOTS[robot], action_set(robot, setting["levels"]), state_cost=STATE_COST,
+                       action_cost=ACTION_COST)
     seeds = rng.integers(0, 2**31 - 1, EPISODES)
     lengths, returns = run_episodes(policy, seeds[:steps])
     return {"lengths": lengths.tolist(), "returns": returns.tolist(), "gains": policy.K_[0].tolist()}

@@ -74,10 +74,7 @@ def robot_env(robot: str, n_noise: int = 0, levels=None, state: bool = False):
 
     if robot not in ROBOTS:
         raise ValueError(f"unknown robot {robot!r}; choose from {tuple(ROBOTS)}")
-    levels = LEVELS[robot] if levels is None else levels
-    if state:
-        return functools.partial(make_robot, ROBOTS[robot], levels, n_noise, True)
-    return functools.partial(make_robot, ROBOTS[robot], levels, n_noise)
+    return functools.partial(make_robot, ROBOTS[robot], LEVELS[robot] if levels is None else levels, n_noise, state)
 
 
 def lspi_features(states: np.ndarray):

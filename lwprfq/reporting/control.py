@@ -9,6 +9,7 @@ from ..experiments.control import (
     GROWING_PROBLEMS,
     GROWING_STEPS,
     NFQ_FULL,
+    NFQ_ITERATIONS,
     NFQ_PAPER,
     NFQ_RUNS,
     SAC_PENDULUM,
@@ -90,10 +91,10 @@ def nfq_iteration_rows(table1, others, paper: dict, paper_runs: int = 50) -> lis
         won = sum(new.values())
         discordant = only_new + only_base
         p = float(stats.binomtest(only_new, discordant).pvalue) if discordant else 1.0
-        rows.append({"n_episodes": size, "successes_20": f"{sum(a for a, _ in pairs)}/{len(pairs)}",
+        rows.append({"n_episodes": size, f"successes_{NFQ_ITERATIONS}": f"{sum(a for a, _ in pairs)}/{len(pairs)}",
                      f"successes_{iterations}": f"{won}/{len(new)}", "riedmiller": f"{paper[size]}/{paper_runs}",
                      f"fisher_p_{iterations}_vs_riedmiller": fisher_p(won, len(new), paper[size], paper_runs),
-                     f"only_{iterations}": only_new, "only_20": only_base, "mcnemar_p": p})
+                     f"only_{iterations}": only_new, f"only_{NFQ_ITERATIONS}": only_base, "mcnemar_p": p})
     return rows
 
 

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..experiments.control import GROWING_STEPS
 from ..experiments.controllability import ACTION_SETS, REWARD_THRESHOLD, action_set
 from ..experiments.robots import ROBOTS
 from .stats import interval_text, proportion_interval
-
-#: a balancing episode's length: the environments' time limit
-LIMIT = 1000
 
 
 def controllability_rows(records) -> list[dict]:
@@ -29,7 +27,7 @@ def controllability_rows(records) -> list[dict]:
     for record in sorted(records, key=lambda r: order[(r["setting"]["robot"], r["setting"]["levels"])]):
         robot, name = record["setting"]["robot"], record["setting"]["levels"]
         lengths, returns = np.asarray(record["result"]["lengths"]), np.asarray(record["result"]["returns"])
-        balanced = int((lengths >= LIMIT).sum())
+        balanced = int((lengths >= GROWING_STEPS[robot]).sum())
         levels = action_set(robot, name)
         rows.append({"robot": ROBOTS[robot], "action_set": name,
                      "levels": "continuous" if levels is None else ", ".join(f"{v:g}" for v in levels),
@@ -45,10 +43,10 @@ def controllability_reading(rows) -> str:
     """The numbers the notebook's reading quotes, in sentences printed from the rows of
     :func:`controllability_rows`."""
     out = []
-    for robot in ROBOTS.values():
+    for key, robot in ROBOTS.items():
         mine = {r["action_set"]: r for r in rows if r["robot"] == robot}
         three, free = mine["3"], mine["continuous"]
-        enough = next((name for name in ("3", "5", "7", "9") if mine[name]["shortest"] >= LIMIT), None)
+        enough = next((name for name in ("3", "5", "7", "9") if mine[name]["shortest"] >= GROWING_STEPS[key]), None)
         out.append(f"{robot}: the force itself balances {free['balanced']} starts (mean return "
                    f"{free['mean_return']:.0f}); three levels ({three['levels']}) {three['balanced']} (shortest "
                    f"{three['shortest']} steps, mean return {three['mean_return']:.0f} against "
@@ -61,7 +59,7 @@ def controllability_reading(rows) -> str:
 def probe_rows(records) -> list[dict]:
     """Per probe of the double pendulum's growing batch (inputs, d): the runs, their best and last rounds'
     balancing time, the transitions gathered, and the reference controller's balancing time at the same levels as
-    the ceiling (``LIMIT`` steps: it balances every start there).
+    the ceiling (the episodes' limit: it balances every start there).
 
     Examples
     --------
@@ -79,14 +77,14 @@ def probe_rows(records) -> list[dict]:
     rows = []
     for (inputs, d, levels), runs in sorted(groups.items()):
         best = [max(x["mean_length"] for x in r["result"]["rounds"]) for r in runs]
-        last = [r["result"]["rounds"][-1]["mean_length"] for r in runs]
-        solved = sum(r["result"]["first_success"] is not None for r in runs)
         final = [r["result"]["rounds"][-1] for r in runs]
+        last = [x["mean_length"] for x in final]
+        solved = sum(r["result"]["first_success"] is not None for r in runs)
         rows.append({"inputs": inputs, "d": d, "levels": levels, "runs": len(runs), "solved": f"{solved}/{len(runs)}",
                      "best_balancing_time": float(np.mean(best)), "final_balancing_time": float(np.mean(last)),
                      "transitions": float(np.mean([r["result"]["n_transitions"] for r in runs])),
                      "final_fields": float(np.mean([sum(x.get("n_rfs", [np.nan])) for x in final])),
                      "final_uncovered": float(np.mean([x.get("uncovered", np.nan) for x in final])),
-                     "reference_controller": LIMIT,
+                     "reference_controller": GROWING_STEPS["double_pendulum"],
                      "seconds_per_run": float(np.mean([r["meta"]["seconds"] for r in runs]))})
     return rows
