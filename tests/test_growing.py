@@ -7,7 +7,7 @@ import pytest
 
 from lwprfq import FittedQ, LWPRRegressor
 from lwprfq.fitted_q.growing import GrowingBatch, growing_batch
-from lwprfq.fitted_q.rollouts import policy_transitions, random_transitions
+from lwprfq.fitted_q.rollouts import evaluate_policy, policy_transitions, random_transitions
 
 
 def _lean(obs):
@@ -136,3 +136,20 @@ def test_a_round_gathers_at_least_its_share_of_the_data():
     assert int(run.data.terminal.sum()) <= episodes[-1]
     with pytest.raises(ValueError, match="min_growth"):
         _run(0, min_growth=-1.0)
+
+
+def test_the_run_keeps_its_best_rounds_learner_and_scores_both_policies():
+    run = _run(0, max_rounds=4, score_episodes=5)
+    ranks = [(r["success"], r["mean_length"]) for r in run.rounds]
+    assert run.best_round == ranks.index(max(ranks))  # the best evaluation, the earliest of equals
+    assert run.best_learner is not None and (run.best_learner is run.learner) == (run.best_round == 3)
+    assert set(run.scores) == {"last", "best"}
+    for name, learner in (("last", run.learner), ("best", run.best_learner)):
+        score = run.scores[name]
+        assert len(score["lengths"]) == 5 and score["mean_return"] == np.mean(score["lengths"])  # CartPole pays 1
+        again = evaluate_policy("CartPole-v1", learner.greedy_action, 5, success="survived",
+                                seed=np.random.default_rng([int(np.random.default_rng(0).integers(2**63)), 1, 2]))
+        assert again.lengths.tolist() == score["lengths"]  # fresh episodes of that learner's greedy policy
+    assert _run(0, max_rounds=4).scores == {} and _run(0, max_rounds=4).rounds == run.rounds  # scoring draws aside
+    with pytest.raises(ValueError, match="score_episodes"):
+        _run(0, score_episodes=0)

@@ -227,9 +227,12 @@ def run_growing(setting: dict, rng: np.random.Generator, steps: int | None = Non
     (:func:`growing_heuristic`); ``levels`` (an action set of
     :mod:`~lwprfq.experiments.controllability`), ``inputs="state"`` and
     ``budget`` change a robot's force levels, its inputs and the
-    transitions a run may gather (:func:`second_robot_probes`).  With ``steps``, the run stops after that
-    many rounds (each drawn as in the whole run: the quick tier's check by
-    prefix, :data:`GROWING_PREFIX`).
+    transitions a run may gather (:func:`second_robot_probes`);
+    ``score_episodes`` scores the last and the best round's policies as
+    the field does (``scores``: the mean return over that many episodes).
+    With ``steps``, the run stops after that many rounds (each drawn as in
+    the whole run: the quick tier's check by prefix, :data:`GROWING_PREFIX`;
+    no scores then).
     """
     from ..fitted_q.growing import growing_batch
 
@@ -250,8 +253,10 @@ def run_growing(setting: dict, rng: np.random.Generator, steps: int | None = Non
                         max_transitions=setting.get("budget", GROWING_BUDGET[problem]),
                         epsilon=setting.get("epsilon", GROWING_EPSILON),
                         min_growth=GROWING_MIN_GROWTH, refit=setting.get("refit", GROWING_REFIT),
-                        success="survived", measure=measure, seed=rng, max_rounds=steps)
-    return {"rounds": run.rounds, "first_success": run.first_success(), "n_transitions": len(run.data)}
+                        success="survived", measure=measure, seed=rng, max_rounds=steps,
+                        score_episodes=setting.get("score_episodes") if steps is None else None)
+    scores = {"scores": {**run.scores, "best_round": run.best_round}} if run.scores else {}
+    return {"rounds": run.rounds, "first_success": run.first_success(), "n_transitions": len(run.data), **scores}
 
 
 def round_weights(result: dict) -> list:
@@ -331,17 +336,28 @@ def growing_choices(n_runs=GROWING_RUNS):
 
 #: [choice] what holds LWPR back on the double pendulum, tried on a few runs of the online variant (the one that
 #: balanced the first robot) at the levels chosen by the reference controller, up to the target's transitions, before
-#: any grid is computed there: (inputs, d) -- the observation or MuJoCo's state, the robots' d = 1 or d = 5 (D = d I is
-#: a field's precision: fields sqrt(5) = 2.2 times narrower)
-SECOND_ROBOT_PROBES = (("observation", 1.0), ("state", 1.0), ("observation", 5.0), ("state", 5.0))
+#: any grid is computed there: the inputs (the observation or MuJoCo's state) and the field size, the robots' d = 1 or
+#: d = 5 (D = d I is a field's precision: fields sqrt(5) = 2.2 times narrower)
+SECOND_ROBOT_FIRST_PROBES = tuple({"inputs": inputs, "d": d}
+                                  for inputs, d in (("observation", 1.0), ("state", 1.0), ("observation", 5.0),
+                                                    ("state", 5.0)))
+#: [choice] then, from the best of those (the observation, d = 5), one setting at a time: narrower fields still
+#: (d = 25), each input's field from its spread in the data (section VI's heuristic, factor 1.5), a horizon of 100
+#: steps (gamma 0.99, 5 s of this robot), and three times the exploration (epsilon 0.3); each run's last and best
+#: policies scored as the field scores (the mean return of 100 episodes)
+SECOND_ROBOT_MORE_PROBES = tuple({"inputs": "observation", "score_episodes": 100, **probe}
+                                 for probe in ({"d": 25.0}, {"d": "heuristic", "factor": 1.5},
+                                               {"d": 5.0, "gamma": 0.99}, {"d": 5.0, "epsilon": 0.3}))
+SECOND_ROBOT_PROBES = SECOND_ROBOT_FIRST_PROBES + SECOND_ROBOT_MORE_PROBES
 SECOND_ROBOT_PROBE_RUNS = 2  # [choice] a probe, not a measurement of a method
 
 
 @experiment
 def second_robot_probes(probes=SECOND_ROBOT_PROBES, n_runs=SECOND_ROBOT_PROBE_RUNS):
-    """The growing batch of the online variant on the double pendulum at the chosen levels, per (inputs, d)."""
+    """The growing batch of the online variant on the double pendulum at the chosen levels, per probe (a dict of
+    the setting's entries: ``inputs`` and ``d``, and what else :func:`run_growing` takes)."""
     settings = tuple({"method": SECOND_ROBOT_TARGET["method"], "problem": "double_pendulum", "n_noise": 0,
-                      "levels": SECOND_ROBOT_SET, "inputs": inputs, "d": d,
-                      "budget": SECOND_ROBOT_TARGET["transitions"]} for inputs, d in probes)
+                      "levels": SECOND_ROBOT_SET, "budget": SECOND_ROBOT_TARGET["transitions"], **probe}
+                     for probe in probes)
     return [Group("second_robot_probes", run_growing, settings, n_runs, same_as_grid, growing_protocol(),
                   kinds=("inputs",), prefix=GROWING_PREFIX)]

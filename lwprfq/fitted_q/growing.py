@@ -52,6 +52,12 @@ class GrowingBatch:
     data: Transitions  #: every transition gathered, the random episodes first, then round by round
     learner: object  #: the last round's fitted learner
     rounds: list = field(default_factory=list)  #: per round, a dict: see :func:`growing_batch`
+    #: the fitted learner of :attr:`best_round`: a run can find a policy and lose it at a later refit
+    best_learner: object = None
+    best_round: int | None = None  #: the round whose evaluation was best (success share, then balancing time)
+    #: ``{"last": ..., "best": ...}``: each policy's return, length and success over ``score_episodes`` fresh
+    #: episodes (empty unless :func:`growing_batch` was given ``score_episodes``)
+    scores: dict = field(default_factory=dict)
 
     def first_success(self, share: float = 1.0) -> int | None:
         """The transitions gathered before the first policy whose success share reached ``share``, or None."""
@@ -65,7 +71,7 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
                   max_transitions: int = 10_000, max_rounds: int | None = None, epsilon: float = 0.1,
                   min_growth: float = 0.0, refit: str = "scratch",
                   eval_episodes: int = 20, success: str | None = None, max_steps: int | None = None,
-                  measure=None, seed=None) -> GrowingBatch:
+                  measure=None, score_episodes: int | None = None, seed=None) -> GrowingBatch:
     """Gather data with the learner's own greedy policy, round after round, and refit.
 
     Parameters
@@ -104,6 +110,11 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
     measure : callable (learner, data, visited) -> dict, optional
         More entries for each round's record (the fields of LWPR, say);
         ``visited`` holds the states the evaluation episodes passed through.
+    score_episodes : int or None, default=None
+        After the last round, score the last and the best round's greedy
+        policies on this many fresh episodes each (the same starts for both):
+        the field scores a MuJoCo task by the mean return of 100 episodes
+        against the environment's ``reward_threshold``.
     seed : int, SeedSequence or Generator
         Round ``r``'s episodes and evaluation are drawn from generators
         derived from this seed and ``r``, so a round can be rerun alone.
@@ -113,7 +124,11 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
     GrowingBatch
         ``rounds[r]`` holds ``round``, ``n_transitions`` (fitted on),
         ``n_episodes``, ``mean_length``, ``success``, ``mean_return`` and
-        ``lengths`` of the evaluation, and what ``measure`` returned.
+        ``lengths`` of the evaluation, and what ``measure`` returned;
+        ``learner`` is the last round's learner, ``best_learner`` the one
+        of ``best_round`` (the highest success share, then the longest
+        mean balancing time, the earliest of equals), and ``scores`` what
+        ``score_episodes`` asked for.
 
     Examples
     --------
@@ -122,12 +137,15 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
     ...                     initial_episodes=5, episodes_per_round=5, max_rounds=2, eval_episodes=3, seed=0)
     >>> [r["round"] for r in run.rounds], len(run.data) == run.rounds[-1]["n_transitions"]
     ([0, 1], True)
+    >>> run.best_round in (0, 1) and run.best_learner is not None
+    True
     """
     for value, name in ((initial_episodes, "initial_episodes"), (episodes_per_round, "episodes_per_round"),
                         (max_transitions, "max_transitions"), (eval_episodes, "eval_episodes")):
         check_number(value, name, low=1, integer=True)
-    if max_rounds is not None:
-        check_number(max_rounds, "max_rounds", low=1, integer=True)
+    for value, name in ((max_rounds, "max_rounds"), (score_episodes, "score_episodes")):
+        if value is not None:
+            check_number(value, name, low=1, integer=True)
     check_number(epsilon, "epsilon", low=0.0, high=1.0)
     check_number(min_growth, "min_growth", low=0.0)
     if refit not in REFITS:
@@ -135,7 +153,7 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
     base = int(as_generator(seed).integers(2**63))
     data = random_transitions(env, initial_episodes, max_steps, seed=np.random.default_rng([base, 0, 0]))
     n_episodes = initial_episodes
-    rounds, learner = [], None
+    rounds, learner, best = [], None, (None, None)
     for r in range(max_rounds or np.iinfo(np.int64).max):
         if learner is not None:
             new = []
@@ -155,13 +173,26 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
                              max_steps=max_steps, success=success)
         rounds.append({"round": r, "n_transitions": len(data), "n_episodes": n_episodes, **_summary(ev),
                        **(measure(learner, data, np.vstack(visited)) if measure is not None else {})})
+        if best[0] is None or _rank(rounds[-1]) > _rank(rounds[best[0]]):
+            best = (r, learner)
         if len(data) >= max_transitions:
             break
+    scores = {}
+    if score_episodes is not None:
+        for name, fitted in (("last", learner), ("best", best[1])):  # one stream, no round's: the same starts
+            scores[name] = _summary(evaluate_policy(env, fitted.greedy_action, score_episodes, max_steps=max_steps,
+                                                    seed=np.random.default_rng([base, 1, 2]), success=success))
     how = (f"growing batch: {initial_episodes} random episodes, then rounds of {episodes_per_round} of the greedy "
            f"policy with epsilon={epsilon} (growing the data by {min_growth:.0%} at least), each fit from "
            f"{'the previous Q' if refit == 'warm' else 'scratch'}")
     data = replace(data, metadata={**data.metadata, "policy": how, "n_trajectories": n_episodes})
-    return GrowingBatch(data, learner, rounds)
+    return GrowingBatch(data, learner, rounds, best_learner=best[1], best_round=best[0], scores=scores)
+
+
+def _rank(record: dict) -> tuple:
+    """How a round's evaluation ranks: by success share, then by balancing time (NaN success as none)."""
+    share = record["success"]
+    return (share if np.isfinite(share) else -1.0, record["mean_length"])
 
 
 def _fit(learner, data: Transitions, refit: str, previous):
