@@ -140,16 +140,9 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
     >>> run.best_round in (0, 1) and run.best_learner is not None
     True
     """
-    for value, name in ((initial_episodes, "initial_episodes"), (episodes_per_round, "episodes_per_round"),
-                        (max_transitions, "max_transitions"), (eval_episodes, "eval_episodes")):
-        check_number(value, name, low=1, integer=True)
-    for value, name in ((max_rounds, "max_rounds"), (score_episodes, "score_episodes")):
-        if value is not None:
-            check_number(value, name, low=1, integer=True)
-    check_number(epsilon, "epsilon", low=0.0, high=1.0)
-    check_number(min_growth, "min_growth", low=0.0)
-    if refit not in REFITS:
-        raise ValueError(f"refit must be one of {REFITS}, got {refit!r}")
+    _check(initial_episodes=initial_episodes, episodes_per_round=episodes_per_round,
+           max_transitions=max_transitions, eval_episodes=eval_episodes, max_rounds=max_rounds,
+           score_episodes=score_episodes, epsilon=epsilon, min_growth=min_growth, refit=refit)
     base = int(as_generator(seed).integers(2**63))
     data = random_transitions(env, initial_episodes, max_steps, seed=np.random.default_rng([base, 0, 0]))
     n_episodes = initial_episodes
@@ -177,11 +170,10 @@ def growing_batch(env, build, *, initial_episodes: int = 10, episodes_per_round:
             best = (r, learner)
         if len(data) >= max_transitions:
             break
-    scores = {}
-    if score_episodes is not None:
-        for name, fitted in (("last", learner), ("best", best[1])):  # one stream, no round's: the same starts
-            scores[name] = _summary(evaluate_policy(env, fitted.greedy_action, score_episodes, max_steps=max_steps,
-                                                    seed=np.random.default_rng([base, 1, 2]), success=success))
+    scores = {} if score_episodes is None else {
+        name: _summary(evaluate_policy(env, fitted.greedy_action, score_episodes, max_steps=max_steps, success=success,
+                                       seed=np.random.default_rng([base, 1, 2])))  # one stream for both: same starts
+        for name, fitted in (("last", learner), ("best", best[1]))}
     how = (f"growing batch: {initial_episodes} random episodes, then rounds of {episodes_per_round} of the greedy "
            f"policy with epsilon={epsilon} (growing the data by {min_growth:.0%} at least), each fit from "
            f"{'the previous Q' if refit == 'warm' else 'scratch'}")
@@ -193,6 +185,17 @@ def _rank(record: dict) -> tuple:
     """How a round's evaluation ranks: by success share, then by balancing time (NaN success as none)."""
     share = record["success"]
     return (share if np.isfinite(share) else -1.0, record["mean_length"])
+
+
+def _check(*, epsilon, min_growth, refit, **counts):
+    """Refuse settings :func:`growing_batch` cannot run, naming the one at fault."""
+    for name, value in counts.items():
+        if value is not None or name not in ("max_rounds", "score_episodes"):
+            check_number(value, name, low=1, integer=True)
+    check_number(epsilon, "epsilon", low=0.0, high=1.0)
+    check_number(min_growth, "min_growth", low=0.0)
+    if refit not in REFITS:
+        raise ValueError(f"refit must be one of {REFITS}, got {refit!r}")
 
 
 def _fit(learner, data: Transitions, refit: str, previous):
