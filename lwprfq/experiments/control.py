@@ -148,12 +148,10 @@ GROWING_FULL = {problem: GROWING_METHODS for problem in GROWING_PROBLEMS}
 #: the committed grid, (problem, n_noise) -> methods: the full grid, every method on the pendulum robot with 0, 2 and 4
 #: noise inputs, on the double pendulum and on Table I's pendulum
 GROWING_GRID = GROWING_FULL
-#: [choice] transitions after which a run stops: SAC's 10k steps on the pendulum beside (Minari's description), and
-#: the target of notebook 08 (every evaluation episode balanced within 10k transitions)
+#: [choice] transitions after which a run stops: the target of notebook 08 (every evaluation episode balanced within
+#: 10k transitions), set beside a Minari dataset's description of SAC after 10k steps (and 50k on the double
+#: pendulum); Tianshou's SAC needs 20k and 25k there (:mod:`lwprfq.reporting.anchors`)
 GROWING_BUDGET = {"pendulum": 10_000, "double_pendulum": 50_000, "table1": 10_000}
-#: [ref] SAC on InvertedPendulum-v5: "around 100 steps" after 10k environment steps (the description of Minari's
-#: mujoco/invertedpendulum/medium dataset): (transitions, balancing time)
-SAC_PENDULUM = (10_000, 100)
 #: the episodes' length limit (the environments' time limits): a balancing time's upper bound
 GROWING_STEPS = {"pendulum": 1000, "double_pendulum": 1000, "table1": paper.TABLE1_MAX_STEPS}
 GROWING_INITIAL = 20  # [choice] random episodes before the first fit

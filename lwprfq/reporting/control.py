@@ -12,9 +12,10 @@ from ..experiments.control import (
     NFQ_ITERATIONS,
     NFQ_PAPER,
     NFQ_RUNS,
-    SAC_PENDULUM,
     solved_at,
 )
+from ..experiments.robots import ROBOTS, reward_threshold
+from .anchors import anchor_rows
 from .baselines import METHOD_NAMES, by_method
 from .common import (
     extrapolated_seconds,
@@ -244,19 +245,22 @@ def plot_growing(records, ax, problem: str, n_noise: int = 0, n_points: int = 60
 
 
 def growing_figure(records):
-    """Every problem of ``records`` in a panel of :func:`plot_growing` (two a row), SAC's published figure on the
-    noiseless pendulum's."""
+    """Every problem of ``records`` in a panel of :func:`plot_growing` (two a row), and on the noiseless robots'
+    the environment steps at which Tianshou's SAC balanced (the pendulum) or passed gymnasium's threshold (the
+    double pendulum) on every one of its 10 seeds (:func:`~lwprfq.reporting.anchors.anchor_rows`)."""
     import matplotlib.pyplot as plt
 
     problems = sorted({(r["setting"]["problem"], r["setting"]["n_noise"]) for r in records},
                       key=lambda p: _problem_order(*p))
     rows = -(-len(problems) // 2)
     fig, axes = plt.subplots(rows, 2, figsize=(13, 4.5 * rows), squeeze=False)
+    sac = _sac_marks()
     for ax, (problem, k) in zip(axes.flat, problems):
         plot_growing(records, ax, problem, k)
-        if (problem, k) == ("pendulum", 0):
-            ax.plot(*SAC_PENDULUM, marker="*", markersize=12, color="black", linestyle="",
-                    label=f"SAC after {SAC_PENDULUM[0] // 1000}k steps")
+        if k == 0 and problem in sac:
+            ax.axvline(sac[problem][0], color="black", linestyle=":", linewidth=1.2)
+            ax.annotate(sac[problem][1], (sac[problem][0], 0.97), xycoords=("data", "axes fraction"), rotation=90,
+                        ha="right", va="top", fontsize=8)
     # one legend for every method of every panel: in the spare panel if there is one, else in the first
     labelled = {}
     for ax in axes.flat[:len(problems)]:
@@ -269,6 +273,16 @@ def growing_figure(records):
                                                       loc="center" if spare else "center right")
     fig.tight_layout()
     return fig
+
+
+def _sac_marks() -> dict:
+    """Per noiseless robot, Tianshou's SAC: (environment steps, label) where every seed balanced or passed 9,100."""
+    marks = {}
+    for row in anchor_rows({robot: reward_threshold(robot) for robot in ROBOTS}, algos=("sac",)):
+        steps = row["every_seed_balanced"] or row["every_seed_reached"]
+        what = "balanced" if row["every_seed_balanced"] else f"above {row['threshold']:,.0f}"
+        marks[row["robot"]] = (steps, f"SAC (Tianshou): 10 seeds {what} at {steps / 1000:.0f}k steps")
+    return marks
 
 
 def cost_rows(experiments: dict) -> list[dict]:
@@ -300,6 +314,7 @@ def write_control(load, save_table, save_figure) -> None:
     if not grow:
         return
     save_table("growing", growing_rows(grow))
+    save_table("growing_anchors", anchor_rows({robot: reward_threshold(robot) for robot in ROBOTS}))
     if load("growing_heuristic"):
         save_table("growing_heuristic", paired_rows(load("growing_heuristic"), grow, "d", ROBOT_D))
     save_figure(growing_figure(grow), "growing")
