@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
-from lwprfq.experiments.robots import reward_threshold
+from lwprfq.experiments.controllability import REWARD_THRESHOLD
+from lwprfq.experiments.robots import ROBOTS
 from lwprfq.reporting import anchors
 
 
@@ -38,6 +38,7 @@ def test_the_anchors_are_the_first_logged_steps_plus_the_warm_up(tmp_path, monke
 
 
 def test_the_thresholds_are_gymnasiums():
-    assert reward_threshold("pendulum") == 950.0 and reward_threshold("double_pendulum") == 9100.0
-    with pytest.raises(KeyError):
-        reward_threshold("acrobot")
+    import gymnasium
+
+    assert REWARD_THRESHOLD == {robot: gymnasium.spec(env).reward_threshold for robot, env in ROBOTS.items()}
+    assert set(REWARD_THRESHOLD) == set(anchors.ENVS)

@@ -62,20 +62,6 @@ HEURISTIC_FACTORS = (1.5, 3.0, 6.0)
 ROBOTS_FULL = {"sizes": (300, 1000, 3000), "n_runs": 20}
 
 
-def reward_threshold(robot: str) -> float:
-    """Gymnasium's ``reward_threshold`` of ``robot``'s environment: the mean return over 100 episodes at which the
-    field calls the task solved (950 for the pendulum, 9,100 for the double pendulum).
-
-    Examples
-    --------
-    >>> reward_threshold("pendulum"), reward_threshold("double_pendulum")
-    (950.0, 9100.0)
-    """
-    import gymnasium
-
-    return float(gymnasium.spec(ROBOTS[robot]).reward_threshold)
-
-
 def robots_protocol() -> dict:
     return {"envs": ROBOTS, "levels": LEVELS, "gamma": GAMMA, "iterations": ITERATIONS, "d": ROBOT_D,
             "penalty": PENALTY, "episodes": EVAL_EPISODES, "lspi_features": LSPI_FEATURES}

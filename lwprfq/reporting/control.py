@@ -14,7 +14,7 @@ from ..experiments.control import (
     NFQ_RUNS,
     solved_at,
 )
-from ..experiments.robots import ROBOTS, reward_threshold
+from ..experiments.controllability import REWARD_THRESHOLD
 from .anchors import anchor_rows
 from .baselines import METHOD_NAMES, by_method
 from .common import (
@@ -278,7 +278,7 @@ def growing_figure(records):
 def _sac_marks() -> dict:
     """Per noiseless robot, Tianshou's SAC: (environment steps, label) where every seed balanced or passed 9,100."""
     marks = {}
-    for row in anchor_rows({robot: reward_threshold(robot) for robot in ROBOTS}, algos=("sac",)):
+    for row in anchor_rows(REWARD_THRESHOLD, algos=("sac",)):
         steps = row["every_seed_balanced"] or row["every_seed_reached"]
         what = "balanced" if row["every_seed_balanced"] else f"above {row['threshold']:,.0f}"
         marks[row["robot"]] = (steps, f"SAC (Tianshou): 10 seeds {what} at {steps / 1000:.0f}k steps")
@@ -314,7 +314,7 @@ def write_control(load, save_table, save_figure) -> None:
     if not grow:
         return
     save_table("growing", growing_rows(grow))
-    save_table("growing_anchors", anchor_rows({robot: reward_threshold(robot) for robot in ROBOTS}))
+    save_table("growing_anchors", anchor_rows(REWARD_THRESHOLD))
     if load("growing_heuristic"):
         save_table("growing_heuristic", paired_rows(load("growing_heuristic"), grow, "d", ROBOT_D))
     save_figure(growing_figure(grow), "growing")
