@@ -79,3 +79,28 @@ def test_the_growing_test_judges_the_method_that_solved_most_runs():
     assert "solved in 3 of 5 runs: more than half" in cond
     assert not claims.growing_check(growing_records({"online": 2, "constant_D": 0}))[0]  # half is not most
     assert claims.growing_check([]) is None
+
+
+def _second_robot(first_successes, returns=None):
+    """Growing-batch records of the target's method on the double pendulum, one per first success (None: never)."""
+    out = []
+    for i, first in enumerate(first_successes):
+        result = {"first_success": first, "rounds": []}
+        if returns is not None:
+            result["scores"] = {"last": {"mean_return": returns[i]}, "best": {"mean_return": returns[i] + 1}}
+        out.append({"setting": {"method": claims.SECOND_ROBOT_TARGET["method"], "problem": "double_pendulum",
+                                "levels": "5"}, "result": result})
+    return out
+
+
+def test_the_second_robots_rule_counts_runs_solved_within_the_targets_transitions():
+    within, after = claims.SECOND_ROBOT_TARGET["transitions"], claims.SECOND_ROBOT_TARGET["transitions"] + 1
+    passes, ours, cond = claims.second_robot_check(_second_robot([within, 9_000, None, after, 3_000],
+                                                                 [9_200.0, 9_400.0, 100.0, 500.0, 9_099.5]))
+    assert passes and "3/5" in ours and "3 of 5" in cond and "commit 7dfc268" in cond
+    assert "last policies' mean return over 100 episodes" in ours and "(2 of 5 runs at 9,100 or more)" in ours
+    assert not claims.second_robot_check(_second_robot([within, after, None, None]))[0]  # half is not more than half
+    assert claims.second_robot_check([]) is None
+    other = _second_robot([1_000])
+    other[0]["setting"]["method"] = "trees"
+    assert claims.second_robot_check(other) is None  # the rule names its method

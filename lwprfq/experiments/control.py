@@ -166,11 +166,13 @@ GROWING_REFIT = "scratch"
 GROWING_RUNS = 5  # [choice]
 
 
-def solved_at(record: dict) -> int | None:
+def solved_at(record: dict, budget: int | None = None) -> int | None:
     """The transitions of a growing-batch record's first policy that balanced every evaluation episode, or None if
-    it came after its problem's budget (a run stops after its first fit on the budget or more, which may succeed)."""
+    it came after ``budget`` (default its problem's :data:`GROWING_BUDGET`; a run stops after its first fit on the
+    budget or more, which may succeed)."""
     first = record["result"]["first_success"]
-    return first if first is not None and first <= GROWING_BUDGET[record["setting"]["problem"]] else None
+    budget = GROWING_BUDGET[record["setting"]["problem"]] if budget is None else budget
+    return first if first is not None and first <= budget else None
 
 
 #: how NFQ scales its targets in the growing batch (:func:`growing_learner`): on Table I's pendulum into the range its

@@ -15,6 +15,7 @@ import numpy as np
 from scipy import stats as sps
 
 from ..experiments.control import GROWING_BUDGET, solved_at
+from ..experiments.controllability import REWARD_THRESHOLD, SECOND_ROBOT_TARGET
 from ..experiments.paper import TABLE1_MAX_STEPS
 from ..experiments.records import load_records
 from ..experiments.robots import LWPR_METHODS, ROBOT_INPUTS
@@ -28,7 +29,8 @@ VERDICTS = ("holds", "holds in part", "does not hold", "not comparable")
 ALPHA = 0.05  #: the level of every test behind a verdict
 NB = {1: "notebooks/01_table1_inverted_pendulum.ipynb", 2: "notebooks/02_mountain_car_figures.ipynb",
       3: "notebooks/03_table2_noisy_pendulum.ipynb", 4: "notebooks/04_d_initialisation_heuristic.ipynb",
-      5: "notebooks/05_sensitivity.ipynb", 7: "notebooks/07_robots.ipynb", 8: "notebooks/08_control.ipynb"}
+      5: "notebooks/05_sensitivity.ipynb", 7: "notebooks/07_robots.ipynb", 8: "notebooks/08_control.ipynb",
+      9: "notebooks/09_second_robot.ipynb"}
 
 
 def _row(claim, section, paper, ours, verdict, condition, evidence) -> dict:
@@ -281,7 +283,7 @@ def _not_below(ours, theirs) -> tuple[bool, float]:
     return bool(p >= ALPHA), p
 
 
-def robots_claim(records, growing=()) -> dict:
+def robots_claim(records, growing=(), second=()) -> dict:
     """'Promising on more complex problems with redundant dimensions', on MuJoCo's pendulums (notebooks 07, 08).
 
     The LWPR variant that balances longest on the pendulum with the most noise inputs, at the largest data
@@ -292,7 +294,8 @@ def robots_claim(records, growing=()) -> dict:
     one-sided Mann-Whitney U tests at ALPHA over runs.  With the growing batch's records (notebook 08) a fifth
     test asks what random episodes cannot: (5) gathering its own data, the LWPR variant that solves the pendulum
     with the most noise inputs in most runs balances every evaluation episode within the budget in more than
-    half of its runs (notebook 08's target).  Holds if every test passes, does not hold if none does.
+    half of its runs (notebook 08's target); with the second robot's (notebook 09) a sixth, fixed before them:
+    (6) :func:`second_robot_check`.  Holds if every test passes, does not hold if none does.
     """
     def times(robot, k, method, size):
         return [r["result"]["mean_length"] for r in records if r["setting"]["robot"] == robot
@@ -317,9 +320,10 @@ def robots_claim(records, growing=()) -> dict:
     d_ours, d_trees = times("double_pendulum", 0, d_best, d_size), times("double_pendulum", 0, "trees", d_size)
     d_beside, p_double = _not_below(d_ours, d_trees)
     checks = [share_ci[0] > uniform, robust, beside, d_beside]
-    grown = growing_check(growing)
-    if grown is not None:
-        checks.append(grown[0])
+    grown, second = growing_check(growing), second_robot_check(second)
+    for extra in (grown, second):
+        if extra is not None:
+            checks.append(extra[0])
     ours_text = (f"pendulum + {k} noise, {size} episodes, {best}: {number_text(np.mean(ours))} "
                  f"{interval_text(*mean_interval(ours, bounds=(0, 1000)))} steps of 1000 (trees "
                  f"{number_text(np.mean(times('pendulum', k, 'trees', size)))}); double pendulum, {d_best}: "
@@ -330,13 +334,27 @@ def robots_claim(records, growing=()) -> dict:
             f"(3) against the trees p = {number_text(p_trees, 2)}; (4) double pendulum against the trees "
             f"p = {number_text(p_double, 2)} (one-sided Mann-Whitney U at {ALPHA}; a test passes when ours is not "
             f"significantly shorter)" + ("" if grown is None else f"; (5) {grown[2]}")
-            + f"; {sum(checks)} of {len(checks)} pass")
+            + ("" if second is None else f"; ({len(checks)}) {second[2]}") + f"; {sum(checks)} of {len(checks)} pass")
     ours_text += "" if grown is None else f"; growing batch: {grown[1]}"
-    evidence = NB[7] if grown is None else f"{NB[7]}; {NB[8]}"
+    ours_text += "" if second is None else f"; {second[1]}"
+    evidence = "; ".join([NB[7]] + [NB[8]] * (grown is not None) + [NB[9]] * (second is not None))
     return _row("promising on more complex problems with redundant dimensions (robots)", "VII", "not measured "
                 "(the conclusion's outlook)", ours_text, _by_count(sum(checks), len(checks)), cond, evidence)
 
 
+#: the rules of the ledger that this project wrote (not the paper's claims), each with the commit that fixed it: the
+#: file and the line whose first appearance in the history is the rule, the experiments whose records it judges, and
+#: whether it came before the first of them (tests/test_repository.py reads git's history to check each entry says so
+#: truly). A new rule is entered here, and committed, before the records it judges.
+RULES = {
+    "growing_check": {"commit": "21d845d", "date": "2026-12-20", "file": "lwprfq/reporting/claims.py",
+                      "line": "passes = 2 * len(got) > n", "judges": ("growing",), "before_records": False},
+    "second_robot_check": {"commit": "7dfc268", "date": "2026-12-22",
+                           "file": "lwprfq/experiments/controllability.py",
+                           "line": 'SECOND_ROBOT_TARGET = {"method": "online", "transitions": 25_000, '
+                                   '"share_of_runs": 0.5}',
+                           "judges": ("second_robot",), "before_records": True},
+}
 #: when test (5) of :func:`robots_claim` was fixed: with its records in view, which a rule should never be
 GROWING_RULE_FIXED = ("a rule written after the records it judges: commit 21d845d, its subject, method and threshold "
                       "chosen with them in view")
@@ -365,6 +383,33 @@ def growing_check(records):
                           f"{'more' if passes else 'not more'} than half [{GROWING_RULE_FIXED}]")
 
 
+def second_robot_check(records):
+    """Test (6) of :func:`robots_claim`, the target of issue 47 (:data:`RULES`, fixed before its records): on the
+    double pendulum at the levels the reference controller chose, :data:`SECOND_ROBOT_TARGET`'s method balances every
+    evaluation episode within its transitions in more than its share of runs.  Beside it, the field's score: each
+    run's last and best policies' mean return over 100 episodes against gymnasium's threshold.  ``(passes, ours
+    text, condition text)``, or None without records."""
+    target = SECOND_ROBOT_TARGET
+    runs = [r for r in records if r["setting"]["method"] == target["method"]]
+    if not runs:
+        return None
+    got = [f for f in (solved_at(r, target["transitions"]) for r in runs) if f is not None]
+    passes = len(got) > target["share_of_runs"] * len(runs)
+    threshold = REWARD_THRESHOLD["double_pendulum"]
+    scored = [r["result"]["scores"] for r in runs if "scores" in r["result"]]
+    score = "".join(f"; {name} policies' mean return over 100 episodes "
+                    f"{number_text(float(np.mean([s[name]['mean_return'] for s in scored])))} "
+                    f"({sum(s[name]['mean_return'] >= threshold for s in scored)} of {len(scored)} runs at "
+                    f"{threshold:,.0f} or more)" for name in ("last", "best") if scored)
+    ours = (f"double pendulum at {runs[0]['setting']['levels']} levels, {target['method']}: {len(got)}/{len(runs)} "
+            f"runs {interval_text(*proportion_interval(len(got), len(runs)))} balanced every evaluation episode within "
+            f"{target['transitions']:,} transitions" + score)
+    return passes, ours, (f"the second robot, {target['method']} solved in {len(got)} of {len(runs)} runs within "
+                          f"{target['transitions']:,} transitions: {'more' if passes else 'not more'} than "
+                          f"{target['share_of_runs']:.0%} [a rule fixed before its records: commit "
+                          f"{RULES['second_robot_check']['commit']}]")
+
+
 def ledger(results_dir=None) -> list[dict]:
     """Every row whose records are present, in the paper's order."""
     load = lambda name: load_records(name, results_dir)  # noqa: E731
@@ -388,5 +433,5 @@ def ledger(results_dir=None) -> list[dict]:
     if all(heur) and mc_c:
         rows.append(heuristic_claim(heur[0], heur[1], mc_c))
     if load("robots"):
-        rows.append(robots_claim(load("robots"), load("growing")))
+        rows.append(robots_claim(load("robots"), load("growing"), load("second_robot")))
     return [r for r in rows if r is not None]  # a claim whose records are incomplete is left out
