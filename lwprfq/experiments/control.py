@@ -348,7 +348,10 @@ SECOND_ROBOT_FIRST_PROBES = tuple({"inputs": inputs, "d": d}
 SECOND_ROBOT_MORE_PROBES = tuple({"inputs": "observation", "score_episodes": 100, **probe}
                                  for probe in ({"d": 25.0}, {"d": "heuristic", "factor": 1.5},
                                                {"d": 5.0, "gamma": 0.99}, {"d": 5.0, "epsilon": 0.3}))
-SECOND_ROBOT_PROBES = SECOND_ROBOT_FIRST_PROBES + SECOND_ROBOT_MORE_PROBES
+#: [choice] and, after the reference controller was seen to fall within about 50 steps with the growing batch's 10 %
+#: random actions (:data:`REFERENCE_DATA`), a tenth of that exploration, with which it lasts about 300
+SECOND_ROBOT_LESS_EXPLORATION = ({"inputs": "observation", "score_episodes": 100, "d": 5.0, "epsilon": 0.01},)
+SECOND_ROBOT_PROBES = SECOND_ROBOT_FIRST_PROBES + SECOND_ROBOT_MORE_PROBES + SECOND_ROBOT_LESS_EXPLORATION
 SECOND_ROBOT_PROBE_RUNS = 2  # [choice] a probe, not a measurement of a method
 
 
@@ -361,3 +364,77 @@ def second_robot_probes(probes=SECOND_ROBOT_PROBES, n_runs=SECOND_ROBOT_PROBE_RU
                      for probe in probes)
     return [Group("second_robot_probes", run_growing, settings, n_runs, same_as_grid, growing_protocol(),
                   kinds=("inputs",), prefix=GROWING_PREFIX)]
+
+
+#: [choice] the learners' data gathered by the controller that knows the model (notebook 09): after the growing
+#: batch's 20 random episodes, this many episodes of the reference controller at the chosen levels, each action
+#: random with probability epsilon (none: 25k transitions of balancing, the falls only the random episodes'; 0.01:
+#: a fall from near the upright in most episodes, which last about 300 steps: at 0.02 they last about 100, at 0.1,
+#: the growing batch's exploration, about 50); the learners fitted once on them: whether a learner that had the states
+#: a balancing policy visits would balance (then what holds it back is the data its own policies gather) or would
+#: not (then it is the fit)
+REFERENCE_DATA = {"episodes": 25, "epsilons": (0.0, 0.01), "methods": ("online", "constant_D", "trees"),
+                  "d": (1.0, 5.0)}
+REFERENCE_DATA_RUNS = 2  # [choice] a probe
+
+
+def reference_transitions(setting: dict, rng: np.random.Generator):
+    """The double pendulum at the chosen levels, and its data: random episodes, then the reference controller's."""
+    from ..envs.lqr import LQRPolicy
+    from ..fitted_q.rollouts import policy_transitions, random_transitions
+    from ..fitted_q.transitions import Transitions
+    from .controllability import ACTION_COST, STATE_COST
+
+    levels = action_set("double_pendulum", SECOND_ROBOT_SET)
+    env = growing_env("double_pendulum", 0, levels)
+    expert = LQRPolicy(robots.ROBOTS["double_pendulum"], levels, state_cost=STATE_COST, action_cost=ACTION_COST)
+    seeds = rng.integers(2**63, size=3)
+    data = Transitions.concatenate([
+        random_transitions(env, GROWING_INITIAL, seed=np.random.default_rng(seeds[0])),
+        policy_transitions(env, expert, setting["episodes"], epsilon=setting["epsilon"],
+                           seed=np.random.default_rng(seeds[1]))])
+    return env, data, np.random.default_rng(seeds[2])
+
+
+def run_reference_data(setting: dict, rng: np.random.Generator, steps: int | None = None) -> dict:
+    """One learner fitted once on :func:`reference_transitions`: its greedy policy's balancing time over 20 fresh
+    episodes (and LWPR's fields and their coverage of the states those visit).  With ``steps``, only the first
+    ``steps`` Fitted-Q iterations run and the result holds their trace (the quick tier's check by prefix)."""
+    from ..fitted_q.rollouts import evaluate_policy
+
+    env, data, eval_rng = reference_transitions(setting, rng)
+    method = setting["method"]
+    learner = growing_learner(method, "double_pendulum", data, rng, d=setting.get("d"),
+                              iterations=steps or GROWING_ITERATIONS).fit(data)
+    result = {"per_iteration": paper.iteration_trace(learner)}
+    if steps is not None:
+        return result
+    visited = []
+
+    def policy(states):
+        visited.append(states)
+        return learner.greedy_action(states)
+
+    ev = evaluate_policy(env, policy, robots.EVAL_EPISODES, seed=eval_rng, success="survived")
+    result.update(n_transitions=len(data), n_falls=int(data.terminal.sum()), mean_length=ev.mean_length,
+                  success=ev.success_fraction, lengths=ev.lengths.tolist())
+    if method in paper.TABLE1_VARIANTS:
+        result.update(n_rfs=paper.n_rfs(learner), uncovered=robots.uncovered_share(learner, np.vstack(visited)))
+    return result
+
+
+@experiment
+def reference_data(n_runs=REFERENCE_DATA_RUNS):
+    """Fitted-Q on the double pendulum from the reference controller's episodes (:data:`REFERENCE_DATA`)."""
+    spec = REFERENCE_DATA
+    settings = tuple({"method": m, "epsilon": e, "episodes": spec["episodes"], "levels": SECOND_ROBOT_SET,
+                      **({"d": d} if m in paper.TABLE1_VARIANTS else {})}
+                     for e in spec["epsilons"] for m in spec["methods"]
+                     for d in (spec["d"] if m in paper.TABLE1_VARIANTS else (None,)))
+    return [Group("reference_data", run_reference_data, settings, n_runs, _same_reference_data, growing_protocol(),
+                  kinds=("method",), prefix=paper.ITERATIONS_PREFIX)]
+
+
+def _same_reference_data(setting):
+    """Every method fitted on the same episodes: the seeds of the setting's data alone."""
+    return "reference_data", {k: setting[k] for k in ("epsilon", "episodes", "levels")}
