@@ -36,7 +36,8 @@ MUJOCO_EXPERIMENTS = {"robots": robots.robots, "robots_d": robots.robots_d, "rob
                       "growing_heuristic": control.growing_heuristic,
                       "controllability": controllability.controllability,
                       "second_robot_probes": control.second_robot_probes,
-                      "reference_data": control.reference_data}
+                      "reference_data": control.reference_data,
+                      "second_robot": control.second_robot}
 if find_spec("gymnasium") is not None:
     EXPERIMENTS |= GYMNASIUM_EXPERIMENTS
     if find_spec("mujoco") is not None:

@@ -438,3 +438,29 @@ def reference_data(n_runs=REFERENCE_DATA_RUNS):
 def _same_reference_data(setting):
     """Every method fitted on the same episodes: the seeds of the setting's data alone."""
     return "reference_data", {k: setting[k] for k in ("epsilon", "episodes", "levels")}
+
+
+#: the double pendulum's growing batch at the chosen levels (notebook 09): every method, with the grid's protocol
+#: otherwise, up to the target's transitions, each run's last and best policies scored as the field scores (the mean
+#: return of 100 episodes)
+SECOND_ROBOT_FULL = {"methods": GROWING_METHODS}
+#: the methods committed: the target's (the online variant) alone; the others' cost and command in notebook 09
+SECOND_ROBOT_METHODS = (SECOND_ROBOT_TARGET["method"],)
+#: [choice, measured by second_robot_probes] the LWPR variants' field size on this robot: the probe whose last rounds
+#: balanced longest
+SECOND_ROBOT_LWPR = {"d": 5.0}
+
+
+def second_robot_setting(method: str) -> dict:
+    """A setting of :func:`second_robot`: the method on the double pendulum at the chosen levels and budget."""
+    return {"method": method, "problem": "double_pendulum", "n_noise": 0, "levels": SECOND_ROBOT_SET,
+            "budget": SECOND_ROBOT_TARGET["transitions"], "score_episodes": 100,
+            **(SECOND_ROBOT_LWPR if method in paper.TABLE1_VARIANTS else {})}
+
+
+@experiment
+def second_robot(methods=SECOND_ROBOT_METHODS, n_runs=GROWING_RUNS):
+    """The growing batch on the double pendulum at the levels the reference controller chose, judged by
+    :data:`~lwprfq.experiments.controllability.SECOND_ROBOT_TARGET` (fixed before these records)."""
+    return [Group("second_robot", run_growing, tuple(map(second_robot_setting, methods)), n_runs, same_as_grid,
+                  growing_protocol(), kinds=("method",), prefix=GROWING_PREFIX)]

@@ -1,13 +1,14 @@
-"""What a robot's force levels allow: the reference controller's table (notebook 08)."""
+"""The second robot (notebook 09): what its force levels allow, what holds the learner back, and the growing batch
+at the levels chosen."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..experiments.control import GROWING_STEPS
-from ..experiments.controllability import ACTION_SETS, REWARD_THRESHOLD, action_set
+from ..experiments.control import GROWING_STEPS, SECOND_ROBOT_PROBES, solved_at
+from ..experiments.controllability import ACTION_SETS, REWARD_THRESHOLD, SECOND_ROBOT_TARGET, action_set
 from ..experiments.robots import ROBOTS
-from .stats import interval_text, proportion_interval
+from .stats import interval_text, mean_interval, proportion_interval
 
 
 def controllability_rows(records) -> list[dict]:
@@ -56,10 +57,29 @@ def controllability_reading(rows) -> str:
     return "\n".join(out)
 
 
+#: the entries every probe of the second robot shares: the rest of a setting names the probe
+PROBE_COMMON = ("method", "problem", "n_noise", "levels", "budget", "score_episodes")
+
+
+def probe_label(setting: dict) -> str:
+    """What a probe changed, e.g. ``"inputs=observation, d=5, epsilon=0.01"``.
+
+    Examples
+    --------
+    >>> probe_label({"method": "online", "levels": "5", "inputs": "state", "d": 5.0, "gamma": 0.99})
+    'd=5, gamma=0.99, inputs=state'
+    """
+    return ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                     for k, v in sorted(setting.items()) if k not in PROBE_COMMON)
+
+
 def probe_rows(records) -> list[dict]:
-    """Per probe of the double pendulum's growing batch (inputs, d): the runs, their best and last rounds'
-    balancing time, the transitions gathered, and the reference controller's balancing time at the same levels as
-    the ceiling (the episodes' limit: it balances every start there).
+    """Per probe of the double pendulum's growing batch (:func:`probe_label`): the runs, their best and last
+    rounds' balancing time and the transitions gathered, the fields and their coverage at the last round, the field's
+    score where a run has it (the mean return over 100 episodes of its last and best policies, against gymnasium's
+    threshold), and the reference controller's balancing time at the same levels as the ceiling (the episodes'
+    limit: it balances every start there).  In the order of
+    :data:`~lwprfq.experiments.control.SECOND_ROBOT_PROBES`.
 
     Examples
     --------
@@ -67,24 +87,111 @@ def probe_rows(records) -> list[dict]:
     >>> record = {"setting": {"inputs": "state", "d": 1.0, "levels": "5"}, "meta": {"seconds": 9.0},
     ...           "result": {"rounds": rounds, "first_success": None, "n_transitions": 2000}}
     >>> row = probe_rows([record])[0]
-    >>> row["best_balancing_time"], row["final_balancing_time"], row["transitions"], row["solved"]
-    (14.0, 12.0, 2000.0, '0/1')
+    >>> row["probe"], row["best_balancing_time"], row["final_balancing_time"], row["solved"], row["last_return"]
+    ('d=1, inputs=state', 14.0, 12.0, '0/1', nan)
+    """
+    groups = {}
+    for r in records:
+        groups.setdefault(probe_label(r["setting"]), []).append(r)
+    order = [probe_label(p) for p in SECOND_ROBOT_PROBES]
+    rows = []
+    for label, runs in sorted(groups.items(), key=lambda g: order.index(g[0]) if g[0] in order else len(order)):
+        final = [r["result"]["rounds"][-1] for r in runs]
+        scores = [r["result"]["scores"] for r in runs if "scores" in r["result"]]
+
+        def score(name):
+            return float(np.mean([s[name]["mean_return"] for s in scores])) if scores else float("nan")
+
+        solved = sum(r["result"]["first_success"] is not None for r in runs)
+        rows.append({"probe": label, "runs": len(runs), "solved": f"{solved}/{len(runs)}",
+                     "best_balancing_time": float(np.mean([max(x["mean_length"] for x in r["result"]["rounds"])
+                                                           for r in runs])),
+                     "final_balancing_time": float(np.mean([x["mean_length"] for x in final])),
+                     "transitions": float(np.mean([r["result"]["n_transitions"] for r in runs])),
+                     "final_fields": float(np.mean([sum(x.get("n_rfs", [np.nan])) for x in final])),
+                     "final_uncovered": float(np.mean([x.get("uncovered", np.nan) for x in final])),
+                     "last_return": score("last"), "best_return": score("best"),
+                     "threshold": REWARD_THRESHOLD["double_pendulum"],
+                     "reference_controller": GROWING_STEPS["double_pendulum"],
+                     "seconds_per_run": float(np.mean([r["meta"]["seconds"] for r in runs]))})
+    return rows
+
+
+def reference_data_rows(records) -> list[dict]:
+    """Per setting of :func:`~lwprfq.experiments.control.reference_data` (epsilon, method, d): the data's
+    transitions and falls, and the greedy policy's balancing time over its 20 evaluation episodes (mean over runs,
+    the shortest and longest run), its success share, and LWPR's fields and their coverage.
+
+    Examples
+    --------
+    >>> record = {"setting": {"method": "trees", "epsilon": 0.0, "episodes": 25, "levels": "5"},
+    ...           "result": {"n_transitions": 25100, "n_falls": 20, "mean_length": 31.5, "success": 0.0}}
+    >>> row = reference_data_rows([record])[0]
+    >>> row["method"], row["d"], row["mean_balancing_time"], row["solved"]
+    ('trees', '-', 31.5, '0/1')
     """
     groups = {}
     for r in records:
         s = r["setting"]
-        groups.setdefault((s["inputs"], s["d"], s["levels"]), []).append(r)
+        groups.setdefault((s["epsilon"], s["method"], s.get("d", "-")), []).append(r["result"])
     rows = []
-    for (inputs, d, levels), runs in sorted(groups.items()):
-        best = [max(x["mean_length"] for x in r["result"]["rounds"]) for r in runs]
-        final = [r["result"]["rounds"][-1] for r in runs]
-        last = [x["mean_length"] for x in final]
-        solved = sum(r["result"]["first_success"] is not None for r in runs)
-        rows.append({"inputs": inputs, "d": d, "levels": levels, "runs": len(runs), "solved": f"{solved}/{len(runs)}",
-                     "best_balancing_time": float(np.mean(best)), "final_balancing_time": float(np.mean(last)),
-                     "transitions": float(np.mean([r["result"]["n_transitions"] for r in runs])),
-                     "final_fields": float(np.mean([sum(x.get("n_rfs", [np.nan])) for x in final])),
-                     "final_uncovered": float(np.mean([x.get("uncovered", np.nan) for x in final])),
-                     "reference_controller": GROWING_STEPS["double_pendulum"],
-                     "seconds_per_run": float(np.mean([r["meta"]["seconds"] for r in runs]))})
+    for (epsilon, method, d), runs in groups.items():
+        times = [x["mean_length"] for x in runs]
+        rows.append({"epsilon": epsilon, "method": method, "d": d, "runs": len(runs),
+                     "transitions": float(np.mean([x["n_transitions"] for x in runs])),
+                     "falls": float(np.mean([x["n_falls"] for x in runs])),
+                     "mean_balancing_time": float(np.mean(times)), "shortest_run": float(min(times)),
+                     "longest_run": float(max(times)),
+                     "solved": f"{sum(x['success'] >= 1.0 for x in runs)}/{len(runs)}",
+                     "fields": float(np.mean([sum(x.get("n_rfs", [np.nan])) for x in runs])),
+                     "uncovered": float(np.mean([x.get("uncovered", np.nan) for x in runs])),
+                     "reference_controller": GROWING_STEPS["double_pendulum"]})
     return rows
+
+
+def second_robot_rows(records) -> list[dict]:
+    """Per method of :func:`~lwprfq.experiments.control.second_robot`: the runs that balanced every evaluation
+    episode within the target's transitions (an exact interval) and the median transitions until then; the last
+    round's balancing time (a t interval over runs) and the best round's; and the field's score, the mean return over
+    100 episodes of each run's last and best policies (t intervals) and the runs whose last policy reached gymnasium's
+    threshold.
+
+    Examples
+    --------
+    >>> rounds = [{"mean_length": m, "n_transitions": n, "success": s} for m, n, s in ((9, 300, 0), (30, 900, 0))]
+    >>> scores = {"last": {"mean_return": 280.0}, "best": {"mean_return": 280.0}, "best_round": 1}
+    >>> record = {"setting": {"method": "online", "problem": "double_pendulum"},
+    ...           "result": {"rounds": rounds, "first_success": None, "n_transitions": 900, "scores": scores}}
+    >>> row = second_robot_rows([record])[0]
+    >>> row["solved"], row["final_balancing_time"], row["last_return"], row["last_at_threshold"]
+    ('0/1', 30.0, 280.0, '0/1')
+    """
+    groups = {}
+    for r in records:
+        groups.setdefault(r["setting"]["method"], []).append(r)
+    budget, threshold = SECOND_ROBOT_TARGET["transitions"], REWARD_THRESHOLD["double_pendulum"]
+    rows = []
+    for method, runs in groups.items():
+        solved = [f for f in (solved_at(r, budget) for r in runs) if f is not None]
+        final = [r["result"]["rounds"][-1]["mean_length"] for r in runs]
+        last, best = ([r["result"]["scores"][k]["mean_return"] for r in runs] for k in ("last", "best"))
+        rows.append({"method": method, "runs": len(runs), "solved": f"{len(solved)}/{len(runs)}",
+                     "solved_95ci": interval_text(*proportion_interval(len(solved), len(runs))),
+                     "transitions_to_success_median": float(np.median(solved)) if solved else float("nan"),
+                     "final_balancing_time": float(np.mean(final)),
+                     "final_balancing_time_95ci": interval_text(*mean_interval(final, bounds=(0, 1000))),
+                     "best_balancing_time": float(np.mean([max(x["mean_length"] for x in r["result"]["rounds"])
+                                                           for r in runs])),
+                     "last_return": float(np.mean(last)), "last_return_95ci": interval_text(*mean_interval(last)),
+                     "best_return": float(np.mean(best)), "threshold": threshold,
+                     "last_at_threshold": f"{sum(v >= threshold for v in last)}/{len(runs)}",
+                     "reference_controller": GROWING_STEPS["double_pendulum"]})
+    return rows
+
+
+def write_second_robot(load, save_table) -> None:
+    """Notebook 09's tables, for the records there are."""
+    for name, rows in (("controllability", controllability_rows), ("second_robot_probes", probe_rows),
+                       ("reference_data", reference_data_rows), ("second_robot", second_robot_rows)):
+        if load(name):
+            save_table(name, rows(load(name)))

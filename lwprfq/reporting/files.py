@@ -14,7 +14,7 @@ from . import baselines, control, paper, relevance, robots, sensitivity
 from .beyond import acrobot_rows, mountain_car_versions_rows
 from .claims import ledger
 from .common import csv_text, markdown, use_style
-from .controllability import controllability_rows, probe_rows
+from .controllability import write_second_robot
 
 
 def cached_loader(results_dir):
@@ -64,10 +64,7 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         save_table("mountain_car_versions", mountain_car_versions_rows(versions))
     robots.write_robots(load, save_table, save_figure)
     control.write_control(load, save_table, save_figure)
-    if load("controllability"):
-        save_table("controllability", controllability_rows(load("controllability")))
-    if load("second_robot_probes"):
-        save_table("second_robot_probes", probe_rows(load("second_robot_probes")))
+    write_second_robot(load, save_table)
     _write_mountain_car_figures(results_dir, save_table, save_figure)
     return written
 
