@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from lwprfq.experiments.controllability import REWARD_THRESHOLD
 from lwprfq.experiments.robots import ROBOTS
@@ -42,3 +43,12 @@ def test_the_thresholds_are_gymnasiums():
 
     assert REWARD_THRESHOLD == {robot: gymnasium.spec(env).reward_threshold for robot, env in ROBOTS.items()}
     assert set(REWARD_THRESHOLD) == set(anchors.ENVS)
+
+
+def test_the_double_pendulums_largest_reward_is_gymnasiums_alive_bonus():
+    import gymnasium
+
+    from lwprfq.experiments import control
+
+    env = gymnasium.make(ROBOTS["double_pendulum"])
+    assert env.unwrapped._healthy_reward == control.ALIVE_BONUS and control.largest_q(0.95) == pytest.approx(200.0)

@@ -376,6 +376,14 @@ def second_robot_probes(probes=SECOND_ROBOT_PROBES, n_runs=SECOND_ROBOT_PROBE_RU
 REFERENCE_DATA = {"episodes": 25, "epsilons": (0.0, 0.01), "methods": ("online", "constant_D", "trees"),
                   "d": (1.0, 5.0)}
 REFERENCE_DATA_RUNS = 2  # [choice] a probe
+#: [ref] the double pendulum's largest reward a step (gymnasium's ``healthy_reward``, less penalties that are never
+#: negative): Q can be no larger than this over 1 - gamma
+ALIVE_BONUS = 10.0
+
+
+def largest_q(gamma: float = robots.GAMMA) -> float:
+    """The largest discounted return the double pendulum can pay: what a Q above it overestimates."""
+    return ALIVE_BONUS / (1.0 - gamma)
 
 
 def reference_transitions(setting: dict, rng: np.random.Generator):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..experiments.control import GROWING_STEPS, SECOND_ROBOT_PROBES, solved_at
+from ..experiments.control import GROWING_STEPS, SECOND_ROBOT_PROBES, largest_q, solved_at
 from ..experiments.controllability import ACTION_SETS, REWARD_THRESHOLD, SECOND_ROBOT_TARGET, action_set
 from ..experiments.robots import ROBOTS
 from .stats import interval_text, mean_interval, proportion_interval
@@ -120,15 +120,18 @@ def probe_rows(records) -> list[dict]:
 def reference_data_rows(records) -> list[dict]:
     """Per setting of :func:`~lwprfq.experiments.control.reference_data` (epsilon, method, d): the data's
     transitions and falls, and the greedy policy's balancing time over its 20 evaluation episodes (mean over runs,
-    the shortest and longest run), its success share, and LWPR's fields and their coverage.
+    the shortest and longest run), its success share, LWPR's fields and their coverage, and the largest Q on the
+    training states at the last iteration (the mean over runs, and the largest) against the largest the robot's
+    rewards allow (:func:`~lwprfq.experiments.control.largest_q`).
 
     Examples
     --------
     >>> record = {"setting": {"method": "trees", "epsilon": 0.0, "episodes": 25, "levels": "5"},
-    ...           "result": {"n_transitions": 25100, "n_falls": 20, "mean_length": 31.5, "success": 0.0}}
+    ...           "result": {"n_transitions": 25100, "n_falls": 20, "mean_length": 31.5, "success": 0.0,
+    ...                      "per_iteration": {"q_max": [9.4, 180.0]}}}
     >>> row = reference_data_rows([record])[0]
-    >>> row["method"], row["d"], row["mean_balancing_time"], row["solved"]
-    ('trees', '-', 31.5, '0/1')
+    >>> row["method"], row["d"], row["mean_balancing_time"], row["solved"], row["q_max"], round(row["q_ceiling"])
+    ('trees', '-', 31.5, '0/1', 180.0, 200)
     """
     groups = {}
     for r in records:
@@ -137,6 +140,7 @@ def reference_data_rows(records) -> list[dict]:
     rows = []
     for (epsilon, method, d), runs in groups.items():
         times = [x["mean_length"] for x in runs]
+        q_max = [x["per_iteration"]["q_max"][-1] for x in runs]
         rows.append({"epsilon": epsilon, "method": method, "d": d, "runs": len(runs),
                      "transitions": float(np.mean([x["n_transitions"] for x in runs])),
                      "falls": float(np.mean([x["n_falls"] for x in runs])),
@@ -145,6 +149,7 @@ def reference_data_rows(records) -> list[dict]:
                      "solved": f"{sum(x['success'] >= 1.0 for x in runs)}/{len(runs)}",
                      "fields": float(np.mean([sum(x.get("n_rfs", [np.nan])) for x in runs])),
                      "uncovered": float(np.mean([x.get("uncovered", np.nan) for x in runs])),
+                     "q_max": float(np.mean(q_max)), "q_max_largest": float(max(q_max)), "q_ceiling": largest_q(),
                      "reference_controller": GROWING_STEPS["double_pendulum"]})
     return rows
 
