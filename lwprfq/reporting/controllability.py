@@ -5,9 +5,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..experiments.control import GROWING_STEPS, SECOND_ROBOT_PROBES, largest_q, solved_at
+from ..experiments.control import (
+    GROWING_RUNS,
+    GROWING_STEPS,
+    SECOND_ROBOT_FULL,
+    SECOND_ROBOT_PROBES,
+    largest_q,
+    solved_at,
+)
 from ..experiments.controllability import ACTION_SETS, REWARD_THRESHOLD, SECOND_ROBOT_TARGET, action_set
 from ..experiments.robots import ROBOTS
+from .anchors import anchor_rows
+from .common import markdown
 from .stats import interval_text, mean_interval, proportion_interval
 
 
@@ -200,3 +209,54 @@ def write_second_robot(load, save_table) -> None:
                        ("reference_data", reference_data_rows), ("second_robot", second_robot_rows)):
         if load(name):
             save_table(name, rows(load(name)))
+
+
+def second_robot_cost(second, grow, n_runs: int = GROWING_RUNS) -> dict:
+    """What the second robot's grid costs: the committed records' task-hours, and for every method of
+    :data:`~lwprfq.experiments.control.SECOND_ROBOT_FULL` not committed, an estimate: its task-hours on the same
+    robot in notebook 08's grid (three levels, 50k transitions, ``n_runs`` runs), scaled by the ratio that the committed
+    methods' runs show between the two protocols (the five levels add models, the target's budget halves the data).
+
+    Examples
+    --------
+    >>> def rec(method, seconds, levels=None):
+    ...     setting = {"method": method, "problem": "double_pendulum", "n_noise": 0}
+    ...     return {"setting": {**setting, **({"levels": levels} if levels else {})}, "meta": {"seconds": seconds}}
+    >>> cost = second_robot_cost([rec("online", 500.0, "5")], [rec("online", 1000.0), rec("trees", 2000.0)])
+    >>> cost["committed_hours"], cost["ratio"], cost["missing"]
+    (0.1388888888888889, 0.5, {'trees': 1.3888888888888888})
+    """
+    def per_run(records, method):
+        runs = [r["meta"]["seconds"] for r in records if r["setting"]["method"] == method
+                and r["setting"]["problem"] == "double_pendulum" and r["setting"]["n_noise"] == 0]
+        return float(np.mean(runs)) if runs else float("nan")
+
+    done = sorted({r["setting"]["method"] for r in second})
+    ratio = float(np.mean([per_run(second, m) / per_run(grow, m) for m in done]))
+    missing = {m: ratio * per_run(grow, m) * n_runs / 3600 for m in SECOND_ROBOT_FULL["methods"]
+               if m not in done and np.isfinite(per_run(grow, m))}
+    return {"committed_hours": sum(r["meta"]["seconds"] for r in second) / 3600, "ratio": ratio,
+            "missing": missing, "missing_hours": sum(missing.values())}
+
+
+def readme_lines(load) -> list[str]:
+    """README lines for notebook 09: what the levels allow, the growing batch at the levels chosen, the anchors."""
+    lines = []
+    if load("controllability"):
+        lines += ["**The second robot** (`notebooks/09_second_robot.ipynb`): a controller that knows the model (LQR "
+                  "on MuJoCo's linearised model, the nearest force level) from 100 starts, at the levels the "
+                  "learners had and at others:", "", "```", controllability_reading(
+                      controllability_rows(load("controllability"))), "```", ""]
+    if load("second_robot"):
+        lines += [f"The growing batch on `InvertedDoublePendulum-v5` at the levels chosen there, up to "
+                  f"{SECOND_ROBOT_TARGET['transitions']:,} transitions, 5 runs (`solved`: every one of 20 evaluation "
+                  "episodes balanced for 1000 steps; `last_return`: the last policy's mean return over 100 episodes, "
+                  f"against gymnasium's {REWARD_THRESHOLD['double_pendulum']:,.0f}):", "",
+                  markdown(second_robot_rows(load("second_robot")),
+                           ["method", "solved", "solved_95ci", "final_balancing_time", "final_balancing_time_95ci",
+                            "last_return", "last_return_95ci", "last_at_threshold"]), "",
+                  "Beside them, the anchors of Tianshou's MuJoCo benchmark (continuous force, v2 environments, 10 "
+                  "seeds; environment steps with the random warm-up):", "",
+                  markdown(anchor_rows(REWARD_THRESHOLD), ["env", "algorithm", "mean_reached", "every_seed_reached",
+                                                           "every_seed_balanced"], digits=4), ""]
+    return lines

@@ -10,7 +10,7 @@ import functools
 from pathlib import Path
 
 from ..experiments.records import load_records
-from . import baselines, control, paper, relevance, robots, sensitivity
+from . import baselines, control, controllability, paper, relevance, robots, sensitivity
 from .beyond import acrobot_rows, mountain_car_versions_rows
 from .claims import ledger
 from .common import csv_text, markdown, use_style
@@ -137,7 +137,7 @@ def readme_block(results_dir=None) -> str:
     load = cached_loader(results_dir)
     parts += baselines.readme_lines(load) + relevance.readme_lines(load)
     parts += _sensitivity_lines(results_dir) + _beyond_lines(results_dir) + robots.readme_lines(load)
-    parts += control.readme_lines(load)
+    parts += control.readme_lines(load) + controllability.readme_lines(load)
     figs = [f"![{title}](paper_figures/{name}.png)" for name, (_, _, _, title) in paper.FIGURES.items()
             if load_records(paper.FIGURES[name][0], results_dir)]
     if load_records("d_heuristic_pendulum", results_dir):
