@@ -275,6 +275,25 @@ def growing_figure(records):
     return fig
 
 
+def second_robot_figure(second, grow):
+    """The double pendulum's growing batch: at the robots' three levels up to 50k transitions (notebook 08's grid,
+    ``grow``) and at the levels the reference controller chose (``second``, notebook 09), with the environment steps
+    at which Tianshou's SAC passed gymnasium's threshold on every seed."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5), sharey=True)
+    steps, label = _sac_marks()["double_pendulum"]
+    for ax, records, title in ((axes[0], grow, "three levels (notebook 08)"), (axes[1], second, "five levels")):
+        plot_growing(records, ax, "double_pendulum")
+        ax.set_title(f"{PROBLEM_NAMES['double_pendulum']}, {title}")
+        ax.axvline(steps, color="black", linestyle=":", linewidth=1.2)
+        ax.annotate(label, (steps, 0.97), xycoords=("data", "axes fraction"), rotation=90, ha="right", va="top",
+                    fontsize=8)
+    axes[1].legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    return fig
+
+
 def _sac_marks() -> dict:
     """Per noiseless robot, Tianshou's SAC: (environment steps, label) where every seed balanced or passed 9,100."""
     marks = {}

@@ -17,6 +17,7 @@ from ..experiments.controllability import ACTION_SETS, REWARD_THRESHOLD, SECOND_
 from ..experiments.robots import ROBOTS
 from .anchors import anchor_rows
 from .common import markdown
+from .control import second_robot_figure
 from .stats import interval_text, mean_interval, proportion_interval
 
 
@@ -203,12 +204,14 @@ def second_robot_rows(records) -> list[dict]:
     return rows
 
 
-def write_second_robot(load, save_table) -> None:
-    """Notebook 09's tables, for the records there are."""
+def write_second_robot(load, save_table, save_figure) -> None:
+    """Notebook 09's tables and its figure, for the records there are."""
     for name, rows in (("controllability", controllability_rows), ("second_robot_probes", probe_rows),
                        ("reference_data", reference_data_rows), ("second_robot", second_robot_rows)):
         if load(name):
             save_table(name, rows(load(name)))
+    if load("second_robot") and load("growing"):
+        save_figure(second_robot_figure(load("second_robot"), load("growing")), "second_robot")
 
 
 def second_robot_cost(second, grow, n_runs: int = GROWING_RUNS) -> dict:
@@ -258,5 +261,6 @@ def readme_lines(load) -> list[str]:
                   "Beside them, the anchors of Tianshou's MuJoCo benchmark (continuous force, v2 environments, 10 "
                   "seeds; environment steps with the random warm-up):", "",
                   markdown(anchor_rows(REWARD_THRESHOLD), ["env", "algorithm", "mean_reached", "every_seed_reached",
-                                                           "every_seed_balanced"], digits=4), ""]
+                                                           "every_seed_balanced"], digits=4), "",
+                  "![second robot](paper_figures/second_robot.png)", ""]
     return lines

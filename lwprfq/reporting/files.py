@@ -64,7 +64,7 @@ def write_all(results_dir=None, out_dir="paper_figures") -> list[Path]:
         save_table("mountain_car_versions", mountain_car_versions_rows(versions))
     robots.write_robots(load, save_table, save_figure)
     control.write_control(load, save_table, save_figure)
-    write_second_robot(load, save_table)
+    write_second_robot(load, save_table, save_figure)
     _write_mountain_car_figures(results_dir, save_table, save_figure)
     return written
 
