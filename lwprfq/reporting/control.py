@@ -289,7 +289,8 @@ def second_robot_figure(second, grow):
         ax.axvline(steps, color="black", linestyle=":", linewidth=1.2)
         ax.annotate(label, (steps, 0.97), xycoords=("data", "axes fraction"), rotation=90, ha="right", va="top",
                     fontsize=8)
-    axes[1].legend(fontsize=8, loc="upper right")
+    for ax in axes:
+        ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     return fig
 

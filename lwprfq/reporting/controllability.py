@@ -14,6 +14,7 @@ from ..experiments.control import (
     solved_at,
 )
 from ..experiments.controllability import ACTION_SETS, REWARD_THRESHOLD, SECOND_ROBOT_TARGET, action_set
+from ..experiments.paper import TABLE1_VARIANTS
 from ..experiments.robots import ROBOTS
 from .anchors import anchor_rows
 from .common import markdown
@@ -217,28 +218,35 @@ def write_second_robot(load, save_table, save_figure) -> None:
 def second_robot_cost(second, grow, n_runs: int = GROWING_RUNS) -> dict:
     """What the second robot's grid costs: the committed records' task-hours, and for every method of
     :data:`~lwprfq.experiments.control.SECOND_ROBOT_FULL` not committed, an estimate: its task-hours on the same
-    robot in notebook 08's grid (three levels, 50k transitions, ``n_runs`` runs), scaled by the ratio that the committed
-    methods' runs show between the two protocols (the five levels add models, the target's budget halves the data).
+    robot in notebook 08's grid (three levels, 50k transitions, ``n_runs`` runs), scaled by the ratio that the
+    committed methods of its family (the LWPR variants, whose field size changed too, or the others) show between
+    the two protocols.
 
     Examples
     --------
     >>> def rec(method, seconds, levels=None):
     ...     setting = {"method": method, "problem": "double_pendulum", "n_noise": 0}
     ...     return {"setting": {**setting, **({"levels": levels} if levels else {})}, "meta": {"seconds": seconds}}
-    >>> cost = second_robot_cost([rec("online", 500.0, "5")], [rec("online", 1000.0), rec("trees", 2000.0)])
-    >>> cost["committed_hours"], cost["ratio"], cost["missing"]
-    (0.1388888888888889, 0.5, {'trees': 1.3888888888888888})
+    >>> second = [rec("online", 500.0, "5"), rec("nfq", 300.0, "5")]
+    >>> cost = second_robot_cost(second, [rec("online", 1000.0), rec("nfq", 100.0), rec("trees", 2000.0),
+    ...                                   rec("constant_D", 50.0)])
+    >>> cost["ratios"], {m: round(h, 3) for m, h in cost["missing"].items()}
+    ({'lwpr': 0.5, 'others': 3.0}, {'constant_D': 0.035, 'trees': 8.333})
     """
     def per_run(records, method):
         runs = [r["meta"]["seconds"] for r in records if r["setting"]["method"] == method
                 and r["setting"]["problem"] == "double_pendulum" and r["setting"]["n_noise"] == 0]
         return float(np.mean(runs)) if runs else float("nan")
 
+    def family(method):
+        return "lwpr" if method in TABLE1_VARIANTS else "others"
+
     done = sorted({r["setting"]["method"] for r in second})
-    ratio = float(np.mean([per_run(second, m) / per_run(grow, m) for m in done]))
-    missing = {m: ratio * per_run(grow, m) * n_runs / 3600 for m in SECOND_ROBOT_FULL["methods"]
-               if m not in done and np.isfinite(per_run(grow, m))}
-    return {"committed_hours": sum(r["meta"]["seconds"] for r in second) / 3600, "ratio": ratio,
+    ratios = {f: float(np.mean([per_run(second, m) / per_run(grow, m) for m in done if family(m) == f]))
+              for f in ("lwpr", "others") if any(family(m) == f for m in done)}
+    missing = {m: ratios[family(m)] * per_run(grow, m) * n_runs / 3600 for m in SECOND_ROBOT_FULL["methods"]
+               if m not in done and np.isfinite(per_run(grow, m)) and family(m) in ratios}
+    return {"committed_hours": sum(r["meta"]["seconds"] for r in second) / 3600, "ratios": ratios,
             "missing": missing, "missing_hours": sum(missing.values())}
 
 
