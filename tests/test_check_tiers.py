@@ -161,7 +161,7 @@ def test_missing_optional_parts_are_named_with_their_records_and_install(monkeyp
     trees = len(list(DEFAULT_RESULTS.glob("*/*method=trees*/run_*.json")))
     gym = sum(len(list((DEFAULT_RESULTS / name).glob("*/run_*.json"))) for name in ("acrobot", "mountain_car_versions"))
     mujoco = ("robots", "robots_d", "robots_heuristic", "growing", "growing_choices", "growing_heuristic",
-              "controllability", "second_robot_probes")
+              "controllability", "second_robot_probes", "reference_data", "second_robot")
     robots = sum(len(list((DEFAULT_RESULTS / name).glob("*/run_*.json"))) for name in mujoco)
     sklearn_line, gym_line, mujoco_line = left_out()
     assert f"the tree-based baselines, {trees} record(s) (" in sklearn_line and "table1_baselines 30" in sklearn_line

@@ -236,8 +236,19 @@ def test_the_ledger_row_follows_its_rule(committed):
     total = sum(passed) + fifth
     assert published["verdict"] == {5: "holds", 0: "does not hold"}.get(total, "holds in part")
     assert published["condition"].endswith(f"{total} of 5 pass") and claims.GROWING_RULE_FIXED in published["condition"]
+    # and the sixth, the second robot's target (fixed before its records): the online variant solved within 25k
+    second = load_records("second_robot")
+    target = claims.SECOND_ROBOT_TARGET
+    online = [r for r in second if r["setting"]["method"] == target["method"]]
+    solved = [r for r in online if r["result"]["first_success"] is not None
+              and r["result"]["first_success"] <= target["transitions"]]
+    sixth = len(solved) > target["share_of_runs"] * len(online)
+    full = claims.robots_claim(committed, load_records("growing"), second)
+    total6 = total + sixth
+    assert full["verdict"] == {6: "holds", 0: "does not hold"}.get(total6, "holds in part")
+    assert full["condition"].endswith(f"{total6} of 6 pass") and "commit 7dfc268" in full["condition"]
     ledger_row = next(r for r in claims.ledger() if r["claim"] == published["claim"])
-    assert ledger_row == published
+    assert ledger_row == full
 
 
 def test_the_d_sweep_shares_its_data_with_the_main_grid(committed):

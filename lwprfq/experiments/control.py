@@ -351,6 +351,7 @@ SECOND_ROBOT_MORE_PROBES = tuple({"inputs": "observation", "score_episodes": 100
 #: [choice] and, after the reference controller was seen to fall within about 50 steps with the growing batch's 10 %
 #: random actions (:data:`REFERENCE_DATA`), a tenth of that exploration, with which it lasts about 300
 SECOND_ROBOT_LESS_EXPLORATION = ({"inputs": "observation", "score_episodes": 100, "d": 5.0, "epsilon": 0.01},)
+#: every probe of :func:`second_robot_probes`, in the order notebook 09 shows them
 SECOND_ROBOT_PROBES = SECOND_ROBOT_FIRST_PROBES + SECOND_ROBOT_MORE_PROBES + SECOND_ROBOT_LESS_EXPLORATION
 SECOND_ROBOT_PROBE_RUNS = 2  # [choice] a probe, not a measurement of a method
 
