@@ -17,7 +17,7 @@ from ..experiments.controllability import ACTION_SETS, REWARD_THRESHOLD, SECOND_
 from ..experiments.paper import TABLE1_VARIANTS
 from ..experiments.robots import ROBOTS
 from .anchors import anchor_rows
-from .common import markdown
+from .common import group_by, markdown, seconds_per_run
 from .control import second_robot_figure
 from .stats import interval_text, mean_interval, proportion_interval
 
@@ -101,9 +101,7 @@ def probe_rows(records) -> list[dict]:
     >>> row["probe"], row["best_balancing_time"], row["final_balancing_time"], row["solved"], row["last_return"]
     ('d=1, inputs=state', 14.0, 12.0, '0/1', nan)
     """
-    groups = {}
-    for r in records:
-        groups.setdefault(probe_label(r["setting"]), []).append(r)
+    groups = group_by(records, lambda r: probe_label(r["setting"]))
     order = [probe_label(p) for p in SECOND_ROBOT_PROBES]
     rows = []
     for label, runs in sorted(groups.items(), key=lambda g: order.index(g[0]) if g[0] in order else len(order)):
@@ -124,7 +122,7 @@ def probe_rows(records) -> list[dict]:
                      "last_return": score("last"), "best_return": score("best"),
                      "threshold": REWARD_THRESHOLD["double_pendulum"],
                      "reference_controller": GROWING_STEPS["double_pendulum"],
-                     "seconds_per_run": float(np.mean([r["meta"]["seconds"] for r in runs]))})
+                     "seconds_per_run": seconds_per_run(runs)})
     return rows
 
 
@@ -144,12 +142,10 @@ def reference_data_rows(records) -> list[dict]:
     >>> row["method"], row["d"], row["mean_balancing_time"], row["solved"], row["q_max"], round(row["q_ceiling"])
     ('trees', '-', 31.5, '0/1', 180.0, 200)
     """
-    groups = {}
-    for r in records:
-        s = r["setting"]
-        groups.setdefault((s["epsilon"], s["method"], s.get("d", "-")), []).append(r["result"])
+    groups = group_by(records, lambda r: (r["setting"]["epsilon"], r["setting"]["method"], r["setting"].get("d", "-")))
     rows = []
-    for (epsilon, method, d), runs in groups.items():
+    for (epsilon, method, d), of_setting in groups.items():
+        runs = [r["result"] for r in of_setting]
         times = [x["mean_length"] for x in runs]
         q_max = [x["per_iteration"]["q_max"][-1] for x in runs]
         rows.append({"epsilon": epsilon, "method": method, "d": d, "runs": len(runs),
@@ -182,12 +178,10 @@ def second_robot_rows(records) -> list[dict]:
     >>> row["solved"], row["final_balancing_time"], row["last_return"], row["last_at_threshold"]
     ('0/1', 30.0, 280.0, '0/1')
     """
-    groups = {}
-    for r in records:
-        groups.setdefault(r["setting"]["method"], []).append(r)
     budget, threshold = SECOND_ROBOT_TARGET["transitions"], REWARD_THRESHOLD["double_pendulum"]
+    cap = (0, GROWING_STEPS["double_pendulum"])
     rows = []
-    for method, runs in groups.items():
+    for method, runs in group_by(records, "method").items():
         solved = [f for f in (solved_at(r, budget) for r in runs) if f is not None]
         final = [r["result"]["rounds"][-1]["mean_length"] for r in runs]
         last, best = ([r["result"]["scores"][k]["mean_return"] for r in runs] for k in ("last", "best"))
@@ -195,7 +189,7 @@ def second_robot_rows(records) -> list[dict]:
                      "solved_95ci": interval_text(*proportion_interval(len(solved), len(runs))),
                      "transitions_to_success_median": float(np.median(solved)) if solved else float("nan"),
                      "final_balancing_time": float(np.mean(final)),
-                     "final_balancing_time_95ci": interval_text(*mean_interval(final, bounds=(0, 1000))),
+                     "final_balancing_time_95ci": interval_text(*mean_interval(final, bounds=cap)),
                      "best_balancing_time": float(np.mean([max(x["mean_length"] for x in r["result"]["rounds"])
                                                            for r in runs])),
                      "last_return": float(np.mean(last)), "last_return_95ci": interval_text(*mean_interval(last)),
